@@ -1,0 +1,103 @@
+//! Backstepping disturbance observer on the link side (eqs. 6-10, errata E1, E2).
+//!
+//! Nominal link G_n(s) = (D s + K)/(M s^2 + D s + K) from th to q (eq. 6). The observer
+//! estimates the disturbance at the motor-angle input,
+//! dhat = Q(s) G_n^-1(s) [q] - Q(s) [v]  (T-eq. 9),
+//! with Q(s) = w^m/(s + w)^m (eq. 9 with E1) and v either the command u_b (standard DOB) or the
+//! measured th. The motor reference is th_d = u_b = th_c - dhat (eq. 10).
+
+use crate::error::{positive, ConfigError};
+use crate::filter::{Continuous, Discrete, FilterState, MAX_ORDER};
+use crate::plant::PlantParams;
+
+/// What the observer takes as the link-side input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DobInput {
+    /// The command u_b = th_d (standard DOB): the motor loop's tracking error is compensated too.
+    Command,
+    /// The measured motor angle th: only the link-side disturbance is estimated.
+    Measured,
+}
+
+/// Design parameters of the DOB.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobParams {
+    /// Order m of Q(s), 1 ..= 6 (G_n has relative degree 1, so m >= 1 keeps Q G_n^-1 proper).
+    pub order: usize,
+    /// Cut-off frequency w of Q(s) [rad/s].
+    pub cutoff: f64,
+    pub input: DobInput,
+}
+
+/// The DOB block: its two discretised filters and their states.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dob {
+    q: Discrete,
+    q_gn_inv: Discrete,
+    input: DobInput,
+    q_state: FilterState,
+    q_gn_inv_state: FilterState,
+    started: bool,
+}
+
+impl Dob {
+    /// Designs both filters for the nominal `model`, discretised by ZOH at `ts`.
+    pub fn new(params: &DobParams, model: &PlantParams, ts: f64) -> Result<Self, ConfigError> {
+        if params.order < 1 || params.order > MAX_ORDER - 1 {
+            return Err(ConfigError { field: "controller.dob.order", value: params.order as f64, allowed: "integers 1 ..= 6" });
+        }
+        let w = positive("controller.dob.cutoff", params.cutoff)?;
+        if !(model.d > 0.0) {
+            return Err(ConfigError { field: "model.D", value: model.d, allowed: "> 0 when the DOB is on (G_n^-1 is improper for D = 0)" });
+        }
+        let q = Continuous::lag_chain(params.order, w);
+        let q_gn_inv = Self::q_gn_inv(params.order, w, model)?;
+        Ok(Dob {
+            q: Discrete::zoh(&q, ts),
+            q_gn_inv: Discrete::zoh(&q_gn_inv, ts),
+            input: params.input,
+            q_state: FilterState::default(),
+            q_gn_inv_state: FilterState::default(),
+            started: false,
+        })
+    }
+
+    /// Q(s) G_n^-1(s) = [w/(s+w)]^(m-1) * w (M s^2 + D s + K) / ((s + w)(D s + K)) (T-eq. 9b):
+    /// m - 1 lags, then one biproper second-order section, so no improper factor ever appears.
+    fn q_gn_inv(order: usize, w: f64, model: &PlantParams) -> Result<Continuous, ConfigError> {
+        let (m, d, k) = (model.m, model.d, model.k);
+        let section = Continuous::biquad(w * m / d, w, w * k / d, k / d + w, w * k / d);
+        Continuous::lag_chain(order - 1, w).then(&section)
+    }
+
+    /// The discretised Q(s) and Q(s) G_n^-1(s), for inspection and tests.
+    pub fn filters(&self) -> (&Discrete, &Discrete) {
+        (&self.q, &self.q_gn_inv)
+    }
+
+    /// Forgets the filter history; the next step starts both filters at rest at the measured q.
+    pub fn reset(&mut self) {
+        self.started = false;
+    }
+
+    /// One period: returns (th_d, dhat) for the link command `th_c` and measured `q`, `th`.
+    #[inline(always)]
+    pub fn step(&mut self, th_c: f64, q: f64, th: f64) -> (f64, f64) {
+        if !self.started {
+            // At rest at q both filters read q (both DC gains are 1), so dhat starts at 0.
+            self.q_state = self.q.rest(q);
+            self.q_gn_inv_state = self.q_gn_inv.rest(q);
+            self.started = true;
+        }
+        // Q is strictly proper (D = 0): its output does not depend on this period's u_b.
+        let dhat = self.q_gn_inv.output(&self.q_gn_inv_state, q) - self.q.output(&self.q_state, 0.0);
+        let u_b = th_c - dhat;
+        let v = match self.input {
+            DobInput::Command => u_b,
+            DobInput::Measured => th,
+        };
+        self.q_gn_inv.advance(&mut self.q_gn_inv_state, q);
+        self.q.advance(&mut self.q_state, v);
+        (u_b, dhat)
+    }
+}

@@ -1,0 +1,24 @@
+//! Static gravity feed-forward on the motor reference: th_ff = g(q_d)/K = mgl sin(q_d)/K
+//! (T-eq. 8), the spring deflection that holds the link still at q_d. Offered to the
+//! "ISMC without DOB" baseline, which has no observer to learn the gravity torque.
+
+use crate::plant::PlantParams;
+
+/// Gravity feed-forward computed from the controller's nominal model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravityFeedForward {
+    mgl: f64,
+    k: f64,
+}
+
+impl GravityFeedForward {
+    pub fn new(model: &PlantParams) -> Self {
+        GravityFeedForward { mgl: model.mgl, k: model.k }
+    }
+
+    /// Motor-angle offset for the reference q_d.
+    #[inline(always)]
+    pub fn step(&self, q_d: f64) -> f64 {
+        self.mgl * crate::math::sin(q_d) / self.k
+    }
+}

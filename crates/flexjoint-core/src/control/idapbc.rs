@@ -1,0 +1,66 @@
+//! IDA-PBC on the motor side (eqs. 12-27): the nominal input u0 of the reduced motor
+//! B0 th'' + tau = u0.
+//!
+//! Two laws:
+//! - `Paper`: eq. 27 as printed, u0 = K_d th' + K_p' (th - th_d) + K_f (th - q).
+//! - `Matched`: eq. 17 worked out with J_d, R_d of eq. 26 (R_d(2,2) = M^-1 D M^-1, erratum E3)
+//!   and H_d of eqs. 24-25 (T-eq. 15):
+//!   u0 = (D - r4 B0^2) th' - 2 D q' - (1 + 2 r5 B0) K_p (th - th_d) - 2 r5 B0 K (th - q).
+//!   Only r5 = 0 keeps R_d positive semidefinite (erratum E4).
+
+use crate::error::{finite, non_negative, positive, ConfigError};
+use crate::plant::{PlantParams, State};
+
+/// The motor law and its gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MotorLaw {
+    /// Eq. 27 as printed; the paper uses K_p' = -10 N m/rad, K_d = -5 N m s/rad, K_f = -5 N m/rad.
+    Paper { kp_prime: f64, kd: f64, kf: f64 },
+    /// Eq. 17 with eq. 26 corrected: K_p > 0 [N m/rad] (eq. 25), r4 >= 0, r5 >= 0 (eq. 26).
+    Matched { kp: f64, r4: f64, r5: f64 },
+}
+
+/// The IDA-PBC block (stateless: u0 depends on the current state and th_d only).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IdaPbc {
+    law: MotorLaw,
+    b0: f64,
+    d: f64,
+    k: f64,
+}
+
+impl IdaPbc {
+    pub fn new(law: MotorLaw, b0: f64, model: &PlantParams) -> Result<Self, ConfigError> {
+        match law {
+            MotorLaw::Paper { kp_prime, kd, kf } => {
+                finite("controller.idapbc.Kp_prime", kp_prime)?;
+                finite("controller.idapbc.Kd", kd)?;
+                finite("controller.idapbc.Kf", kf)?;
+            }
+            MotorLaw::Matched { kp, r4, r5 } => {
+                positive("controller.idapbc.Kp", kp)?;
+                non_negative("controller.idapbc.r4", r4)?;
+                non_negative("controller.idapbc.r5", r5)?;
+            }
+        }
+        Ok(IdaPbc { law, b0, d: model.d, k: model.k })
+    }
+
+    pub fn law(&self) -> MotorLaw {
+        self.law
+    }
+
+    /// Nominal input u0 for motor reference `th_d` and measured state `x = (q, q', th, th')`.
+    #[inline(always)]
+    pub fn step(&self, th_d: f64, x: &State) -> f64 {
+        let [q, dq, th, dth] = *x;
+        match self.law {
+            MotorLaw::Paper { kp_prime, kd, kf } => kd * dth + kp_prime * (th - th_d) + kf * (th - q),
+            MotorLaw::Matched { kp, r4, r5 } => {
+                (self.d - r4 * self.b0 * self.b0) * dth - 2.0 * self.d * dq
+                    - (1.0 + 2.0 * r5 * self.b0) * kp * (th - th_d)
+                    - 2.0 * r5 * self.b0 * self.k * (th - q)
+            }
+        }
+    }
+}

@@ -1,0 +1,95 @@
+//! The one-link flexible-joint robot of paper eq. 1.
+//!
+//! ```text
+//! M q'' + g(q) = tau + tau_ext,   g(q) = mgl sin q        (link side)
+//! B th'' + tau = tau_m + tau_f                             (motor side)
+//! tau = K (th - q) + D (th' - q')                          (joint torque)
+//! ```
+
+use crate::error::{positive, ConfigError};
+use crate::math::sin;
+
+/// State `x = (q, q', th, th')` in rad and rad/s (paper eq. 5).
+pub type State = [f64; 4];
+
+/// Physical parameters of the plant (paper Table 2 for the `paper` preset).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantParams {
+    /// Link inertia M [kg m^2].
+    pub m: f64,
+    /// Gravity coefficient mgl [N m]: g(q) = mgl sin q.
+    pub mgl: f64,
+    /// Joint stiffness K [N m/rad].
+    pub k: f64,
+    /// Joint damping D [N m s/rad].
+    pub d: f64,
+    /// Motor inertia B [kg m^2].
+    pub b: f64,
+}
+
+impl PlantParams {
+    /// The values of the paper's Table 2 (with the units of erratum E7).
+    pub const PAPER: PlantParams = PlantParams { m: 0.441, mgl: 41.16, k: 100.0, d: 1.232, b: 0.55 };
+
+    /// Checks every field: M, K, B > 0; D, mgl >= 0 (a horizontal or undamped joint is allowed).
+    pub fn validated(self, prefix: Prefix) -> Result<Self, ConfigError> {
+        positive(prefix.pick("plant.M", "model.M"), self.m)?;
+        crate::error::non_negative(prefix.pick("plant.mgl", "model.mgl"), self.mgl)?;
+        positive(prefix.pick("plant.K", "model.K"), self.k)?;
+        crate::error::non_negative(prefix.pick("plant.D", "model.D"), self.d)?;
+        positive(prefix.pick("plant.B", "model.B"), self.b)?;
+        Ok(self)
+    }
+
+    /// Joint torque tau = K (th - q) + D (th' - q') (eq. 1).
+    #[inline(always)]
+    pub fn joint_torque(&self, x: &State) -> f64 {
+        self.k * (x[2] - x[0]) + self.d * (x[3] - x[1])
+    }
+
+    /// Gravity torque g(q) = mgl sin q (eq. 1).
+    #[inline(always)]
+    pub fn gravity(&self, q: f64) -> f64 {
+        self.mgl * sin(q)
+    }
+
+    /// State derivative of eq. 1 for motor torque `tau_m` and disturbances `tau_f`, `tau_ext`.
+    #[inline(always)]
+    pub fn derivative(&self, x: &State, tau_m: f64, tau_f: f64, tau_ext: f64) -> State {
+        let tau = self.joint_torque(x);
+        [
+            x[1],
+            (tau + tau_ext - self.gravity(x[0])) / self.m,
+            x[3],
+            (tau_m + tau_f - tau) / self.b,
+        ]
+    }
+
+    /// Total mechanical energy 1/2 M q'^2 + 1/2 B th'^2 + 1/2 K (th - q)^2 + mgl (1 - cos q):
+    /// conserved by the plant when D = 0 and no torque acts (T-eq. 2).
+    pub fn energy(&self, x: &State) -> f64 {
+        let spring = x[2] - x[0];
+        0.5 * self.m * x[1] * x[1]
+            + 0.5 * self.b * x[3] * x[3]
+            + 0.5 * self.k * spring * spring
+            + self.mgl * (1.0 - crate::math::cos(x[0]))
+    }
+}
+
+/// Which scenario table a set of plant parameters came from, so errors name the right key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Prefix {
+    /// The physical plant (`[plant]`).
+    Plant,
+    /// The controller's nominal model (`[model]`).
+    Model,
+}
+
+impl Prefix {
+    fn pick(self, plant: &'static str, model: &'static str) -> &'static str {
+        match self {
+            Prefix::Plant => plant,
+            Prefix::Model => model,
+        }
+    }
+}

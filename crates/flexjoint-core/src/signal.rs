@@ -1,0 +1,113 @@
+//! Time functions for the reference q_d(t) and the disturbances tau_f(t), tau_ext(t):
+//! sums of constant, step and sine terms, held in a fixed-size array (no allocation).
+
+use crate::error::{finite, ConfigError};
+use crate::math::{cos, sin};
+
+/// Most terms one signal may sum.
+pub const MAX_TERMS: usize = 8;
+
+/// The shape of one term.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TermKind {
+    /// `amplitude` for all t.
+    Constant,
+    /// `amplitude` for t >= t0, 0 before.
+    Step,
+    /// `amplitude sin(omega (t - t0) + phase)` for t >= t0, 0 before.
+    Sine,
+}
+
+/// One term of a signal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Term {
+    pub kind: TermKind,
+    /// Amplitude, in the unit of the signal (rad for q_d, N m for torques).
+    pub amplitude: f64,
+    /// Angular frequency [rad/s] (sine only).
+    pub omega: f64,
+    /// Phase [rad] (sine only).
+    pub phase: f64,
+    /// Start time [s] (step and sine).
+    pub t0: f64,
+}
+
+impl Term {
+    /// A term that is zero everywhere.
+    pub const ZERO: Term = Term { kind: TermKind::Constant, amplitude: 0.0, omega: 0.0, phase: 0.0, t0: 0.0 };
+
+    #[inline(always)]
+    fn value(&self, t: f64) -> f64 {
+        match self.kind {
+            TermKind::Constant => self.amplitude,
+            TermKind::Step if t >= self.t0 => self.amplitude,
+            TermKind::Sine if t >= self.t0 => self.amplitude * sin(self.omega * (t - self.t0) + self.phase),
+            _ => 0.0,
+        }
+    }
+
+    /// Time derivative, with the step's impulse left out (a reference step has q_d' = 0).
+    #[inline(always)]
+    fn derivative(&self, t: f64) -> f64 {
+        match self.kind {
+            TermKind::Sine if t >= self.t0 => {
+                self.amplitude * self.omega * cos(self.omega * (t - self.t0) + self.phase)
+            }
+            _ => 0.0,
+        }
+    }
+}
+
+/// A sum of up to [`MAX_TERMS`] terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signal {
+    terms: [Term; MAX_TERMS],
+    len: usize,
+}
+
+impl Default for Signal {
+    fn default() -> Self {
+        Signal::zero()
+    }
+}
+
+impl Signal {
+    /// The signal that is zero for all t.
+    pub const fn zero() -> Self {
+        Signal { terms: [Term::ZERO; MAX_TERMS], len: 0 }
+    }
+
+    /// A signal from its terms; `field` names it in errors (e.g. `disturbance.tau_f`).
+    pub fn new(field: &'static str, terms: &[Term]) -> Result<Self, ConfigError> {
+        if terms.len() > MAX_TERMS {
+            return Err(ConfigError { field, value: terms.len() as f64, allowed: "at most 8 terms" });
+        }
+        let mut signal = Signal::zero();
+        for term in terms {
+            finite(field, term.amplitude)?;
+            finite(field, term.omega)?;
+            finite(field, term.phase)?;
+            finite(field, term.t0)?;
+            signal.terms[signal.len] = *term;
+            signal.len += 1;
+        }
+        Ok(signal)
+    }
+
+    /// The terms of this signal.
+    pub fn terms(&self) -> &[Term] {
+        &self.terms[..self.len]
+    }
+
+    /// Value at time `t`.
+    #[inline(always)]
+    pub fn value(&self, t: f64) -> f64 {
+        self.terms().iter().map(|term| term.value(t)).sum()
+    }
+
+    /// Time derivative at `t` (steps contribute 0).
+    #[inline(always)]
+    pub fn derivative(&self, t: f64) -> f64 {
+        self.terms().iter().map(|term| term.derivative(t)).sum()
+    }
+}

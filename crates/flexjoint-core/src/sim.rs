@@ -1,0 +1,167 @@
+//! The sampled-data loop: controller at Ts, zero-order hold on tau_m, plant eq. 1 integrated by
+//! RK4 with `substeps` steps per period, disturbances evaluated at every RK4 stage time.
+//!
+//! Each period k (t_k = k Ts): measure x(t_k), compute the control, hand the sample to the
+//! recorder, integrate to t_{k+1}, check the state. A non-finite or exploding signal stops the
+//! run and is reported as a [`Divergence`].
+
+use crate::control::{ControlOutput, Controller};
+use crate::error::{positive, ConfigError};
+use crate::integrate::rk4_step;
+use crate::plant::{PlantParams, State};
+use crate::signal::Signal;
+
+/// Loop settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimConfig {
+    /// Control period Ts [s].
+    pub ts: f64,
+    /// RK4 steps per control period (>= 1).
+    pub substeps: usize,
+    /// Number of control periods (T = steps Ts).
+    pub steps: usize,
+    /// Initial state x(0).
+    pub x0: State,
+    /// A state or torque beyond this magnitude counts as divergence.
+    pub max_abs: f64,
+}
+
+impl SimConfig {
+    pub fn validated(self) -> Result<Self, ConfigError> {
+        positive("sim.Ts", self.ts)?;
+        if self.substeps < 1 {
+            return Err(ConfigError { field: "sim.substeps", value: self.substeps as f64, allowed: "integers >= 1" });
+        }
+        if self.steps < 1 {
+            return Err(ConfigError { field: "sim.T", value: self.steps as f64 * self.ts, allowed: ">= Ts" });
+        }
+        for value in self.x0 {
+            crate::error::finite("initial", value)?;
+        }
+        positive("sim.max_abs", self.max_abs)?;
+        Ok(self)
+    }
+}
+
+/// The disturbance torques of eq. 1.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Disturbances {
+    /// Matched (motor-side) disturbance tau_f(t) [N m].
+    pub tau_f: Signal,
+    /// Mismatched (link-side) disturbance tau_ext(t) [N m].
+    pub tau_ext: Signal,
+}
+
+/// One control period as the recorder sees it.
+#[derive(Debug, Clone, Copy)]
+pub struct Sample<'a> {
+    pub k: usize,
+    pub t: f64,
+    pub x: &'a State,
+    pub out: &'a ControlOutput,
+}
+
+/// Receives every control period (trajectory logs, online metrics, both).
+pub trait Recorder {
+    fn record(&mut self, sample: &Sample);
+}
+
+impl<A: Recorder, B: Recorder> Recorder for (A, B) {
+    #[inline(always)]
+    fn record(&mut self, sample: &Sample) {
+        self.0.record(sample);
+        self.1.record(sample);
+    }
+}
+
+/// Where and when a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Divergence {
+    /// Time at which the bad value appeared [s].
+    pub t: f64,
+    /// Name of the signal: q, dq, th, dth or tau_m.
+    pub signal: &'static str,
+    pub value: f64,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimOutcome {
+    /// Control periods recorded.
+    pub steps: usize,
+    pub divergence: Option<Divergence>,
+}
+
+const STATE_NAMES: [&str; 4] = ["q", "dq", "th", "dth"];
+
+/// Runs the closed loop for `config.steps` periods (or until divergence).
+pub fn run<R: Recorder>(
+    plant: &PlantParams,
+    controller: &mut Controller,
+    config: &SimConfig,
+    disturbances: &Disturbances,
+    recorder: &mut R,
+) -> SimOutcome {
+    let h = config.ts / config.substeps as f64;
+    let mut x = config.x0;
+    for k in 0..config.steps {
+        let t = k as f64 * config.ts;
+        let out = controller.step(t, &x);
+        if !(out.tau_m.abs() <= config.max_abs) {
+            return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
+        }
+        recorder.record(&Sample { k, t, x: &x, out: &out });
+        for j in 0..config.substeps {
+            let t_j = t + j as f64 * h;
+            x = rk4_step(
+                |tt, xx| plant.derivative(xx, out.tau_m, disturbances.tau_f.value(tt), disturbances.tau_ext.value(tt)),
+                t_j,
+                &x,
+                h,
+            );
+        }
+        if let Some(i) = (0..4).find(|&i| !(x[i].abs() <= config.max_abs)) {
+            let t_next = (k + 1) as f64 * config.ts;
+            return SimOutcome { steps: k + 1, divergence: Some(Divergence { t: t_next, signal: STATE_NAMES[i], value: x[i] }) };
+        }
+    }
+    SimOutcome { steps: config.steps, divergence: None }
+}
+
+/// Trajectory log kept in memory, every `decimate`-th period (std only). Capacity is reserved
+/// up front, so recording never allocates.
+#[cfg(feature = "std")]
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajectoryLog {
+    decimate: usize,
+    /// Columns in the order of [`TrajectoryLog::NAMES`].
+    pub columns: [Vec<f64>; 13],
+}
+
+#[cfg(feature = "std")]
+impl TrajectoryLog {
+    /// Column names: time, state, then the controller signals of [`ControlOutput`].
+    pub const NAMES: [&'static str; 13] =
+        ["t", "q", "dq", "th", "dth", "q_d", "th_d", "tau", "u0", "u_d", "tau_m", "sigma", "dhat"];
+
+    pub fn new(steps: usize, decimate: usize) -> Self {
+        let decimate = decimate.max(1);
+        let rows = steps.div_ceil(decimate);
+        TrajectoryLog { decimate, columns: core::array::from_fn(|_| Vec::with_capacity(rows)) }
+    }
+}
+
+#[cfg(feature = "std")]
+impl Recorder for TrajectoryLog {
+    #[inline(always)]
+    fn record(&mut self, s: &Sample) {
+        if s.k % self.decimate != 0 {
+            return;
+        }
+        let o = s.out;
+        let row = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
+        for (column, value) in self.columns.iter_mut().zip(row) {
+            column.push(value);
+        }
+    }
+}
