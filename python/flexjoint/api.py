@@ -1,0 +1,82 @@
+"""The Python front door: run a scenario, or step the controller from your own loop."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from . import _core
+from .result import SimulationResult
+from .scenario import Scenario, ScenarioError, load_scenario
+
+
+def _as_scenario(scenario: Scenario | str | Path) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario)
+    raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
+
+
+def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationResult:
+    """Runs one scenario in the Rust core (GIL released).
+
+    Parameters
+    ----------
+    scenario : Scenario or path
+    log : bool
+        Keep the trajectory (every ``sim.decimate``-th period). Metrics are computed either way.
+
+    Returns
+    -------
+    SimulationResult
+        A diverged run returns normally with ``result.diverged`` set; call ``.check()`` to raise.
+    """
+    scenario = _as_scenario(scenario)
+    try:
+        raw = _core.simulate(scenario.to_core(), log, scenario.get("sim.decimate"))
+    except ValueError as e:
+        raise ScenarioError(str(e)) from None
+    return SimulationResult(scenario, raw["columns"], raw["metrics"], raw["steps"], raw["divergence"])
+
+
+class Controller:
+    """The scenario's controller, one period per call, for your own loop (hardware, MuJoCo, ...).
+
+    Call :meth:`step` every ``Ts`` seconds with the measured state; apply the returned motor
+    torque with a zero-order hold. The simulator uses the same code, so both give the same
+    torques for the same measurements.
+
+    Examples
+    --------
+    >>> ctrl = flexjoint.Controller(flexjoint.load_scenario("scenarios/paper/proposed_both.toml"))
+    >>> tau_m = ctrl.step(0.0, q=0.0, dq=0.0, th=0.0, dth=0.0)
+    """
+
+    def __init__(self, scenario: Scenario | str | Path):
+        self.scenario = _as_scenario(scenario)
+        try:
+            self._core = _core.CoreController(self.scenario.to_core())
+        except ValueError as e:
+            raise ScenarioError(str(e)) from None
+
+    @property
+    def Ts(self) -> float:
+        """Sample period [s]."""
+        return self.scenario.get("sim.Ts")
+
+    def reset(self) -> None:
+        """Back to the initial state; the next call to :meth:`step` is t0."""
+        self._core.reset()
+
+    def step(self, t: float, q: float, dq: float, th: float, dth: float) -> float:
+        """Motor torque tau_m [N m] for the measurement at time ``t`` [s]."""
+        return self._core.step(float(t), float(q), float(dq), float(th), float(dth))
+
+    @property
+    def last(self) -> dict:
+        """Signals of the last step: q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat."""
+        return self._core.last()
+
+    def dob_filters(self) -> dict | None:
+        """The discretised DOB filters ``{"Q": (A, B, C, D), "QGinv": (A, B, C, D)}``."""
+        return self._core.dob_filters()

@@ -1,0 +1,107 @@
+"""The result of one simulation: labelled arrays, metrics, divergence, plots, CSV."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .scenario import Scenario
+
+#: Units of the logged signals, for plot labels and the CSV header.
+UNITS = {
+    "t": "s", "q": "rad", "dq": "rad/s", "th": "rad", "dth": "rad/s", "q_d": "rad", "th_d": "rad",
+    "tau": "N m", "u0": "N m", "u_d": "N m", "tau_m": "N m", "sigma": "rad/(s kg m^2)", "dhat": "rad",
+    "e": "rad",
+}
+
+#: Human-readable names of the metrics (``docs/theory.md``, section Metrics).
+METRIC_DOCS = {
+    "rms_e": "RMS of e = q - q_d over the window [rad]",
+    "max_e": "max |e| over the window [rad]",
+    "iae": "integral of |e| over the whole run [rad s]",
+    "peak_tau_m": "max |tau_m| over the whole run [N m]",
+    "tv_tau_m": "total variation of tau_m per second over the window [N m/s]",
+    "rms_track": "RMS of th - th_d over the window [rad]",
+    "max_sigma": "max |sigma| over the window",
+    "tv_th_d": "total variation of th_d per second over the window [rad/s]",
+    "window": "duration of the metrics window [s]",
+}
+
+
+class SimulationDiverged(RuntimeError):
+    """Raised by :meth:`SimulationResult.check` when a run stopped early."""
+
+
+@dataclass
+class SimulationResult:
+    """Arrays by signal name (``result["q"]``, ``result.e``), at the control rate or decimated.
+
+    Attributes
+    ----------
+    scenario : Scenario
+    columns : dict[str, numpy.ndarray]
+        t, q, dq, th, dth, q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat (see ``UNITS``).
+    divergence : dict or None
+        ``{"t", "signal", "value"}`` where the run stopped, None if it ran to the end.
+    """
+
+    scenario: Scenario
+    columns: dict
+    _metrics: dict
+    steps: int
+    divergence: dict | None
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name == "e":
+            return self.e
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise KeyError(f"{name!r}: no such signal; signals are {', '.join(list(self.columns) + ['e'])}") from None
+
+    @property
+    def e(self) -> np.ndarray:
+        """Link tracking error e = q - q_d (eq. 11)."""
+        return self.columns["q"] - self.columns["q_d"]
+
+    @property
+    def diverged(self) -> bool:
+        return self.divergence is not None
+
+    def message(self) -> str:
+        """One line: how the run ended."""
+        if self.divergence is None:
+            return f"{self.scenario.name}: completed {self.steps} control periods"
+        d = self.divergence
+        return (f"{self.scenario.name}: diverged at t = {d['t']:.6g} s: {d['signal']} = {d['value']:.6g} "
+                f"(limit sim.max_abs = {self.scenario.get('sim.max_abs'):g})")
+
+    def check(self) -> "SimulationResult":
+        """Returns self, or raises :class:`SimulationDiverged` if the run stopped early."""
+        if self.diverged:
+            raise SimulationDiverged(self.message())
+        return self
+
+    def metrics(self) -> dict:
+        """Metrics at the full control rate (independent of decimation); see ``METRIC_DOCS``."""
+        return dict(self._metrics)
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Writes the log as CSV with a header row ``name [unit]``."""
+        path = Path(path)
+        names = list(self.columns)
+        header = ",".join(f"{n} [{UNITS[n]}]" for n in names)
+        data = np.column_stack([self.columns[n] for n in names]) if names else np.empty((0, 0))
+        np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
+        return path
+
+    def plot(self, signals=("e", "th_d", "th", "tau_m", "sigma"), path: str | Path | None = None):
+        """One panel per unit group of ``signals`` against time; saves to ``path`` if given.
+
+        Returns the matplotlib Figure.
+        """
+        from .plots import plot_result
+
+        return plot_result(self, signals, path)

@@ -1,0 +1,355 @@
+"""Scenario files: loading, validation and conversion for the core.
+
+A scenario is a TOML file that sets everything a run needs — plant, the controller's nominal
+model, each controller block and its parameters, sample period, horizon, reference and
+disturbances. ``docs/scenarios.md`` lists every key. Unknown keys, wrong types and out-of-range
+values raise :class:`ScenarioError` naming the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+#: Plant presets. ``paper``: Table 2 of the paper (units as in erratum E7).
+PRESETS = {"paper": {"M": 0.441, "mgl": 41.16, "K": 100.0, "D": 1.232, "B": 0.55}}
+
+#: Largest trajectory log accepted, in samples (13 float64 columns each): about 5 GiB.
+MAX_LOG_SAMPLES = 50_000_000
+
+
+class ScenarioError(ValueError):
+    """A scenario key is missing, unknown, of the wrong type or out of range."""
+
+
+@dataclass(frozen=True)
+class Field:
+    """One scenario key: its type, default (``REQUIRED`` if none), range check and meaning."""
+
+    kind: str  # "float", "int", "bool", "str", "signal"
+    default: Any
+    check: Callable[[Any], bool] = lambda v: True
+    allowed: str = ""
+    doc: str = ""
+
+
+REQUIRED = object()
+
+
+def _finite(v):
+    return math.isfinite(v)
+
+
+def _positive(v):
+    return math.isfinite(v) and v > 0
+
+
+def _non_negative(v):
+    return math.isfinite(v) and v >= 0
+
+
+def _number(default, check=_finite, allowed="finite numbers", doc=""):
+    return Field("float", default, check, allowed, doc)
+
+
+def _physical(doc):
+    return _number(REQUIRED, _positive, "finite numbers > 0", doc)
+
+
+_PLANT_KEYS = {
+    "M": _physical("link inertia [kg m^2]"),
+    "mgl": _number(REQUIRED, _non_negative, "finite numbers >= 0", "gravity coefficient [N m]"),
+    "K": _physical("joint stiffness [N m/rad]"),
+    "D": _number(REQUIRED, _non_negative, "finite numbers >= 0", "joint damping [N m s/rad]"),
+    "B": _physical("motor inertia [kg m^2]"),
+}
+
+SCHEMA: dict[str, dict[str, Field]] = {
+    "": {
+        "name": Field("str", "", doc="short identifier"),
+        "description": Field("str", "", doc="one line for plots and reports"),
+    },
+    "plant": {
+        "preset": Field("str", "paper", lambda v: v in PRESETS, ", ".join(PRESETS), "parameter preset"),
+        **{k: Field(f.kind, None, f.check, f.allowed, f.doc + " (default: preset)") for k, f in _PLANT_KEYS.items()},
+    },
+    "model": {
+        k: Field(f.kind, None, f.check, f.allowed, f.doc + " of the controller's model (default: plant)")
+        for k, f in _PLANT_KEYS.items()
+    },
+    "sim": {
+        "Ts": _number(1e-4, _positive, "finite numbers > 0", "control period [s]"),
+        "substeps": Field("int", 1, lambda v: 1 <= v <= 10_000, "integers 1 ..= 10000", "RK4 steps per period"),
+        "T": _number(10.0, _positive, "finite numbers > 0", "horizon [s]"),
+        "decimate": Field("int", 1, lambda v: v >= 1, "integers >= 1", "log every n-th period"),
+        "max_abs": _number(1e6, _positive, "finite numbers > 0", "a |state| or |tau_m| beyond this is divergence"),
+        "metrics_from": _number(2.0, _non_negative, "finite numbers >= 0", "start of the metrics window [s]"),
+    },
+    "initial": {k: _number(0.0, doc=f"{k}(0)") for k in ("q", "dq", "th", "dth")},
+    "reference": {"q_d": Field("signal", 1.0, doc="link reference [rad]; a number is a step at t = 0")},
+    "disturbance": {
+        "tau_f": Field("signal", 0.0, doc="matched motor-side torque [N m]; a number is a constant"),
+        "tau_ext": Field("signal", 0.0, doc="mismatched link-side torque [N m]; a number is a constant"),
+    },
+    "controller": {
+        "B0": _number(0.11, _positive, "finite numbers > 0", "desired motor inertia [kg m^2] (eq. 2)"),
+        "gravity_ff": Field("bool", False, doc="add g(q_d)/K to the motor reference"),
+    },
+    "controller.link": {
+        "kp": _number(1.0, _non_negative, "finite numbers >= 0", "proportional gain [rad/rad]"),
+        "kd": _number(0.05, _non_negative, "finite numbers >= 0", "derivative gain [s]"),
+    },
+    "controller.dob": {
+        "enabled": Field("bool", True),
+        "order": Field("int", 2, lambda v: 1 <= v <= 6, "integers 1 ..= 6", "order m of Q(s)"),
+        "cutoff": _number(20.0, _positive, "finite numbers > 0", "cut-off w of Q(s) [rad/s]"),
+        "input": Field("str", "command", lambda v: v in ("command", "measured"), "command, measured",
+                       "what the observer takes as link input"),
+    },
+    "controller.idapbc": {
+        "law": Field("str", "paper", lambda v: v in ("paper", "matched"), "paper, matched", "motor law"),
+        "Kp_prime": _number(-10.0, lambda v: math.isfinite(v) and v < 0, "finite numbers < 0", "eq. 27 [N m/rad]"),
+        "Kd": _number(-5.0, lambda v: math.isfinite(v) and v <= 0, "finite numbers <= 0", "eq. 27 [N m s/rad]"),
+        "Kf": _number(-5.0, lambda v: math.isfinite(v) and v <= 0, "finite numbers <= 0", "eq. 27 [N m/rad]"),
+        "Kp": _number(10.0, _positive, "finite numbers > 0", "eq. 25 [N m/rad]"),
+        "r4": _number(515.0, _non_negative, "finite numbers >= 0", "eq. 26 damping"),
+        "r5": _number(0.0, _non_negative, "finite numbers >= 0", "eq. 26 damping (R_d PSD only for 0)"),
+    },
+    "controller.ismc": {
+        "enabled": Field("bool", True),
+        "d_max": _number(110.0, _non_negative, "finite numbers >= 0", "switching gain [N m] (eq. 34)"),
+        "switching": Field("str", "sign", lambda v: v in ("sign", "sat"), "sign, sat", "switching function"),
+        "phi": _number(1.0, _positive, "finite numbers > 0", "boundary-layer width (sat)"),
+    },
+}
+
+#: Keys of the idapbc table that belong to each law.
+LAW_KEYS = {"paper": ("Kp_prime", "Kd", "Kf"), "matched": ("Kp", "r4", "r5")}
+
+_TERM_KEYS = {
+    "kind": Field("str", REQUIRED, lambda v: v in ("constant", "step", "sine"), "constant, step, sine"),
+    "amplitude": _number(REQUIRED),
+    "omega": _number(0.0),
+    "phase": _number(0.0),
+    "t0": _number(0.0),
+}
+
+
+def _type_ok(kind: str, value: Any) -> bool:
+    if kind == "float":
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind == "int":
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, {"bool": bool, "str": str}[kind])
+
+
+def _check_value(path: str, spec: Field, value: Any) -> Any:
+    if not _type_ok(spec.kind, value):
+        raise ScenarioError(f"{path}: expected {spec.kind}, got {type(value).__name__} {value!r}")
+    if not spec.check(value):
+        raise ScenarioError(f"{path} = {value!r}: allowed values are {spec.allowed}")
+    return float(value) if spec.kind == "float" else value
+
+
+def _signal(path: str, value: Any, number_kind: str) -> list[dict]:
+    """A signal is a number (a step at 0 or a constant) or a list of term tables."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise ScenarioError(f"{path} = {value!r}: allowed values are finite numbers")
+        return [{"kind": number_kind, "amplitude": float(value), "omega": 0.0, "phase": 0.0, "t0": 0.0}]
+    if not isinstance(value, list):
+        raise ScenarioError(f"{path}: expected a number or a list of terms, got {type(value).__name__}")
+    if len(value) > 8:
+        raise ScenarioError(f"{path}: {len(value)} terms; allowed: at most 8")
+    terms = []
+    for i, term in enumerate(value):
+        where = f"{path}[{i}]"
+        if not isinstance(term, dict):
+            raise ScenarioError(f"{where}: expected a table like {{kind = \"sine\", amplitude = 1, omega = 5}}")
+        terms.append(_table(where, term, _TERM_KEYS))
+        if terms[-1]["kind"] == "sine" and "omega" not in term:
+            raise ScenarioError(f"{where}.omega: missing (a sine needs its angular frequency [rad/s])")
+    return terms
+
+
+def _table(path: str, given: dict, schema: dict[str, Field]) -> dict:
+    unknown = sorted(set(given) - set(schema))
+    if unknown:
+        raise ScenarioError(f"{path + '.' if path else ''}{unknown[0]}: unknown key; allowed keys are {', '.join(schema)}")
+    out = {}
+    for key, spec in schema.items():
+        where = f"{path}.{key}" if path else key
+        if key not in given:
+            if spec.default is REQUIRED:
+                raise ScenarioError(f"{where}: missing ({spec.doc or spec.allowed})")
+            out[key] = spec.default
+        elif spec.kind == "signal":
+            out[key] = _signal(where, given[key], "step" if key == "q_d" else "constant")
+        else:
+            out[key] = _check_value(where, spec, given[key])
+    for key, spec in schema.items():
+        if spec.kind == "signal" and key not in given:
+            out[key] = _signal(f"{path}.{key}", spec.default, "step" if key == "q_d" else "constant")
+    return out
+
+
+def _split_tables(raw: dict) -> dict[str, dict]:
+    """Flattens nested TOML tables into {"controller.dob": {...}, ...}; unknown keys are errors."""
+    tables: dict[str, dict] = {name: {} for name in SCHEMA}
+
+    def walk(prefix: str, node: dict):
+        for key, value in node.items():
+            path = f"{prefix}.{key}" if prefix else key
+            if isinstance(value, dict) and path in SCHEMA:
+                walk(path, value)
+            elif key in SCHEMA[prefix]:
+                tables[prefix][key] = value
+            else:
+                allowed = list(SCHEMA[prefix]) + [t.rpartition(".")[2] for t in SCHEMA
+                                                  if t and t.rpartition(".")[0] == prefix]
+                raise ScenarioError(f"{path}: unknown key; allowed keys here are {', '.join(allowed)}")
+
+    walk("", raw)
+    return tables
+
+
+def validate(raw: dict) -> dict:
+    """Checks a raw scenario mapping and returns it complete, with every default filled in."""
+    if not isinstance(raw, dict):
+        raise ScenarioError(f"scenario: expected a table, got {type(raw).__name__}")
+    tables = _split_tables(raw)
+    law = tables["controller.idapbc"].get("law", "paper")
+    if law in LAW_KEYS:
+        other = [k for k in tables["controller.idapbc"] if k in sum(LAW_KEYS.values(), ()) and k not in LAW_KEYS[law]]
+        if other:
+            raise ScenarioError(
+                f"controller.idapbc.{other[0]}: not a gain of law {law!r}; its gains are {', '.join(LAW_KEYS[law])}")
+    out = {name: _table(name, given, SCHEMA[name]) for name, given in tables.items()}
+    plant = dict(PRESETS[out["plant"]["preset"]])
+    plant.update({k: v for k, v in out["plant"].items() if k in _PLANT_KEYS and v is not None})
+    out["plant"] = {"preset": out["plant"]["preset"], **plant}
+    out["model"] = {k: (out["model"][k] if out["model"][k] is not None else plant[k]) for k in _PLANT_KEYS}
+    _check_consistency(out)
+    return out
+
+
+def _check_consistency(s: dict) -> None:
+    sim = s["sim"]
+    steps = round(sim["T"] / sim["Ts"])
+    if sim["Ts"] > sim["T"]:
+        raise ScenarioError(f"sim.Ts = {sim['Ts']!r}: allowed values are <= sim.T = {sim['T']!r}")
+    if steps > 10 * MAX_LOG_SAMPLES:
+        raise ScenarioError(f"sim.T / sim.Ts = {steps:.3g} periods: allowed at most {10 * MAX_LOG_SAMPLES:.0e}")
+    if s["controller.dob"]["enabled"] and not s["model"]["D"] > 0:
+        raise ScenarioError("model.D = 0 with controller.dob.enabled: allowed values are > 0 (G_n^-1 is improper for D = 0)")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. ``data`` holds every table with its defaults filled in."""
+
+    data: dict
+    path: Path | None = field(default=None, compare=False)
+
+    @property
+    def name(self) -> str:
+        return self.data[""]["name"] or (self.path.stem if self.path else "scenario")
+
+    @property
+    def description(self) -> str:
+        return self.data[""]["description"]
+
+    @property
+    def steps(self) -> int:
+        return round(self.data["sim"]["T"] / self.data["sim"]["Ts"])
+
+    def get(self, key: str) -> Any:
+        """A value by dotted path, e.g. ``"controller.dob.cutoff"``."""
+        table, _, name = key.rpartition(".")
+        if table not in self.data or name not in self.data[table]:
+            raise ScenarioError(f"{key}: unknown key")
+        return self.data[table][name]
+
+    def with_values(self, values: dict[str, Any]) -> "Scenario":
+        """A copy with some keys changed (dotted paths), validated again."""
+        raw = self.to_toml_dict()
+        for key, value in values.items():
+            table, _, name = key.rpartition(".")
+            if table not in SCHEMA or name not in SCHEMA[table]:
+                raise ScenarioError(f"{key}: unknown key")
+            node = raw
+            for part in [p for p in table.split(".") if p]:
+                node = node.setdefault(part, {})
+            node[name] = value
+        return Scenario(validate(raw), self.path)
+
+    def to_toml_dict(self) -> dict:
+        """The scenario as nested tables, as a TOML file would hold it."""
+        raw: dict = {}
+        for table, values in self.data.items():
+            node = raw
+            for part in [p for p in table.split(".") if p]:
+                node = node.setdefault(part, {})
+            for key, value in values.items():
+                if value is not None:
+                    node[key] = copy.deepcopy(value)
+        return raw
+
+    def to_core(self) -> dict:
+        """The flat dict the Rust core reads."""
+        s = self.data
+        c, law = s["controller"], s["controller.idapbc"]["law"]
+        dob, ismc = s["controller.dob"], s["controller.ismc"]
+        return {
+            "plant": {k: s["plant"][k] for k in _PLANT_KEYS},
+            "model": dict(s["model"]),
+            "sim": {
+                "Ts": s["sim"]["Ts"], "substeps": s["sim"]["substeps"], "steps": self.steps,
+                "x0": [s["initial"][k] for k in ("q", "dq", "th", "dth")],
+                "max_abs": s["sim"]["max_abs"], "window_start": s["sim"]["metrics_from"],
+            },
+            "controller": {
+                "B0": c["B0"], "gravity_ff": c["gravity_ff"],
+                "kp": s["controller.link"]["kp"], "kd": s["controller.link"]["kd"],
+                "dob": ({"order": dob["order"], "cutoff": dob["cutoff"], "input": dob["input"]}
+                        if dob["enabled"] else None),
+                "law": law,
+                "gains": {k: s["controller.idapbc"][k] for k in LAW_KEYS[law]},
+                "ismc": ({"d_max": ismc["d_max"], "switching": ismc["switching"], "phi": ismc["phi"]}
+                         if ismc["enabled"] else None),
+            },
+            "reference": s["reference"]["q_d"],
+            "tau_f": s["disturbance"]["tau_f"],
+            "tau_ext": s["disturbance"]["tau_ext"],
+        }
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Reads and validates a scenario TOML file.
+
+    Raises
+    ------
+    ScenarioError
+        If the file cannot be parsed or a key is unknown, mistyped or out of range; the message
+        names the file and the key.
+    """
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ScenarioError(f"{path}: not valid TOML: {e}") from None
+    try:
+        return Scenario(validate(raw), path)
+    except ScenarioError as e:
+        raise ScenarioError(f"{path}: {e}") from None
+
+
+def scenario_from_dict(raw: dict) -> Scenario:
+    """Validates a scenario given as nested dicts (the TOML structure)."""
+    return Scenario(validate(copy.deepcopy(raw)))
