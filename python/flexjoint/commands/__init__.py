@@ -1,0 +1,1 @@
+"""Subcommands of the ``flexjoint`` CLI, one module each."""
