@@ -101,12 +101,12 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "controller.link": {
         "kp": _number(1.0, _non_negative, "finite numbers >= 0", "proportional gain [rad/rad]"),
-        "kd": _number(0.05, _non_negative, "finite numbers >= 0", "derivative gain [s]"),
+        "kd": _number(0.2, _non_negative, "finite numbers >= 0", "derivative gain [s]"),
     },
     "controller.dob": {
         "enabled": Field("bool", True),
         "order": Field("int", 2, lambda v: 1 <= v <= 6, "integers 1 ..= 6", "order m of Q(s)"),
-        "cutoff": _number(20.0, _positive, "finite numbers > 0", "cut-off w of Q(s) [rad/s]"),
+        "cutoff": _number(50.0, _positive, "finite numbers > 0", "cut-off w of Q(s) [rad/s]"),
         "input": Field("str", "command", lambda v: v in ("command", "measured"), "command, measured",
                        "what the observer takes as link input"),
     },
