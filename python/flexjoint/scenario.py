@@ -285,6 +285,11 @@ class Scenario:
             for part in [p for p in table.split(".") if p]:
                 node = node.setdefault(part, {})
             node[name] = value
+        idapbc = raw.get("controller", {}).get("idapbc", {})
+        law = idapbc.get("law", "paper")
+        for key in sum(LAW_KEYS.values(), ()):
+            if law in LAW_KEYS and key not in LAW_KEYS[law] and f"controller.idapbc.{key}" not in values:
+                idapbc.pop(key, None)  # a change of law drops the other law's gains
         return Scenario(validate(raw), self.path)
 
     def to_toml_dict(self) -> dict:
@@ -294,7 +299,10 @@ class Scenario:
             node = raw
             for part in [p for p in table.split(".") if p]:
                 node = node.setdefault(part, {})
+            law = self.data["controller.idapbc"]["law"]
             for key, value in values.items():
+                if table == "controller.idapbc" and key in sum(LAW_KEYS.values(), ()) and key not in LAW_KEYS[law]:
+                    continue
                 if value is not None:
                     node[key] = copy.deepcopy(value)
         return raw

@@ -1,0 +1,145 @@
+"""Figures: one run's signals, and the paper's Figs. 3-8 re-drawn from the Section IV runs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .result import UNITS  # noqa: E402
+
+LABELS = {
+    "idapbc_none": "IDA-PBC, no disturbance",
+    "idapbc_matched": "IDA-PBC",
+    "idapbc_mismatched": "IDA-PBC",
+    "idapbc_both": "IDA-PBC",
+    "proposed_matched": "proposed",
+    "proposed_mismatched": "proposed",
+    "proposed_both": "proposed",
+    "ismc_nodob_mismatched": "ISMC without DOB",
+}
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+    return fig
+
+
+def plot_result(result, signals, path=None):
+    """One panel per unit of ``signals`` (e.g. rad, N m) against time."""
+    groups: dict[str, list[str]] = {}
+    for name in signals:
+        groups.setdefault(UNITS[name], []).append(name)
+    fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(8, 2.2 * len(groups)), squeeze=False)
+    t = result["t"]
+    for ax, (unit, names) in zip(axes[:, 0], groups.items()):
+        for name in names:
+            ax.plot(t, result[name], label=name, lw=0.8)
+        ax.set_ylabel(f"[{unit}]")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[0, 0].set_title(result.scenario.description or result.scenario.name, fontsize=9)
+    if result.diverged:
+        axes[0, 0].text(0.02, 0.9, result.message(), transform=axes[0, 0].transAxes, color="red", fontsize=8)
+    return _save(fig, path)
+
+
+def _errors(runs, names, title, path):
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for name in names:
+        ax.plot(runs[name]["t"], runs[name].e, label=LABELS.get(name, name), lw=0.9)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("e = q - q_d [rad]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig3(runs, path):
+    return _errors(runs, ["idapbc_none", "idapbc_matched", "proposed_matched"],
+                   "Fig. 3: error, matched disturbance tau_f = 100 sin 5t", path)
+
+
+def fig4(runs, path):
+    return _errors(runs, ["proposed_mismatched", "idapbc_mismatched"],
+                   "Fig. 4: error, mismatched disturbance tau_ext = 10 sin 5t", path)
+
+
+def fig5(runs, path):
+    r = runs["proposed_mismatched"]
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    ax.plot(r["t"], r["th_d"], label="th_d (motor reference)", lw=1.0)
+    ax.plot(r["t"], r["th"], label="th (motor angle)", lw=0.9, ls="--")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[rad]")
+    ax.set_title("Fig. 5: motor reference and motor angle, proposed, mismatched disturbance", fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def fig6(runs, path):
+    return _errors(runs, ["proposed_both", "idapbc_both"], "Fig. 6: error, both disturbances", path)
+
+
+def fig7(runs, path):
+    r = runs["proposed_both"]
+    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(9, 3.2), gridspec_kw={"width_ratios": [3, 1]})
+    ax.plot(r["t"], r["tau_m"], lw=0.3)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("tau_m [N m]")
+    ax.set_title("Fig. 7: motor torque, proposed, both disturbances", fontsize=10)
+    ax.grid(alpha=0.3)
+    near = (r["t"] >= 5.0) & (r["t"] <= 5.01)
+    zoom.plot(r["t"][near], r["tau_m"][near], lw=0.6, marker=".", ms=2)
+    zoom.set_xlabel("t [s]")
+    zoom.set_title("zoom: 10 ms", fontsize=9)
+    zoom.grid(alpha=0.3)
+    return _save(fig, path)
+
+
+def link_row_of_s(result) -> np.ndarray:
+    """Row 2 of the vector s = x - z (eq. 29): q' - z2 with z2' = F2(x) = tau/M (eq. 30)."""
+    m = result.scenario.get("model.M")
+    t, dq, tau = result["t"], result["dq"], result["tau"]
+    z2 = dq[0] + np.concatenate([[0.0], np.cumsum(np.diff(t) * tau[:-1] / m)])
+    return dq - z2
+
+
+def fig8(runs, path):
+    names = ["proposed_matched", "proposed_mismatched", "ismc_nodob_mismatched"]
+    labels = ["proposed, matched", "proposed, mismatched", "ISMC without DOB, mismatched"]
+    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    for name, label in zip(names, labels):
+        top.plot(runs[name]["t"], runs[name]["sigma"], label=label, lw=0.4, alpha=0.8)
+        bottom.plot(runs[name]["t"], link_row_of_s(runs[name]), label=label, lw=0.9)
+    top.set_ylabel("sigma = s^T G")
+    top.set_title("Fig. 8: sliding function (top) and the link-velocity row of s (bottom, E8)", fontsize=10)
+    bottom.set_ylabel("s_2 = q' - z_2 [rad/s]")
+    bottom.set_xlabel("t [s]")
+    for ax in (top, bottom):
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+    return _save(fig, path)
+
+
+FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
+
+
+def paper_figures(runs, out: Path) -> list[Path]:
+    """Writes fig3.png ... fig8.png into ``out``; returns their paths."""
+    paths = []
+    for name, draw in FIGURES.items():
+        path = out / f"{name}.png"
+        draw(runs, path)
+        paths.append(path)
+    return paths
