@@ -1,0 +1,121 @@
+//! Each block's step against values computed by hand, and their composition.
+
+use flexjoint_core::control::{
+    DobInput, DobParams, GravityFeedForward, IdaPbc, InertiaReduction, Ismc, IsmcParams, LinkPd, MotorLaw, Switching,
+};
+use flexjoint_core::{Controller, ControllerConfig, PlantParams, Signal, Term, TermKind};
+
+const P: PlantParams = PlantParams::PAPER;
+
+fn close(a: f64, b: f64) {
+    assert!((a - b).abs() < 1e-12 * (1.0 + b.abs()), "{a} != {b}");
+}
+
+#[test]
+fn inertia_reduction_eq2() {
+    let block = InertiaReduction::new(0.55, 0.11).unwrap();
+    // 5 u + (1 - 5) tau
+    close(block.step(2.0, 3.0), 10.0 - 12.0);
+    assert_eq!(InertiaReduction::new(0.55, 0.0).unwrap_err().field, "controller.B0");
+}
+
+#[test]
+fn link_pd_law() {
+    let block = LinkPd::new(1.0, 0.2).unwrap();
+    close(block.step(1.0, 0.0, 0.4, 0.5), 1.0 + 0.6 - 0.1);
+    assert_eq!(LinkPd::new(-1.0, 0.2).unwrap_err().field, "controller.link.kp");
+}
+
+#[test]
+fn idapbc_printed_law_eq27() {
+    let block = IdaPbc::new(MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 }, 0.11, &P).unwrap();
+    // -5 (-1) - 10 (0.5 - 1) - 5 (0.5 - 0.2)
+    close(block.step(1.0, &[0.2, 0.3, 0.5, -1.0]), 5.0 + 5.0 - 1.5);
+}
+
+#[test]
+fn idapbc_matched_law() {
+    let block = IdaPbc::new(MotorLaw::Matched { kp: 10.0, r4: 515.0, r5: 0.1 }, 0.11, &P).unwrap();
+    let by_hand = (1.232 - 515.0 * 0.0121) * -1.0 - 2.0 * 1.232 * 0.3 - (1.0 + 0.022) * 10.0 * (0.5 - 1.0)
+        - 2.0 * 0.1 * 0.11 * 100.0 * (0.5 - 0.2);
+    close(block.step(1.0, &[0.2, 0.3, 0.5, -1.0]), by_hand);
+    let bad = IdaPbc::new(MotorLaw::Matched { kp: 0.0, r4: 1.0, r5: 0.0 }, 0.11, &P).unwrap_err();
+    assert_eq!(bad.field, "controller.idapbc.Kp");
+}
+
+#[test]
+fn ismc_starts_on_the_surface_and_switches() {
+    let params = IsmcParams { d_max: 110.0, switching: Switching::Sign };
+    let mut block = Ismc::new(params, 0.11, 1e-3).unwrap();
+    let first = block.step(2.0, 1.0, 0.5);
+    assert_eq!(first.sigma, 0.0, "sigma(t0) = 0");
+    assert_eq!(first.u_d, 0.0);
+    // z4 = 0.5 + 1e-3 (2 - 1)/0.11
+    let second = block.step(2.0, 1.0, 0.52);
+    close(second.sigma, (0.52 - (0.5 + 1e-3 / 0.11)) / 0.11);
+    assert_eq!(second.u_d, -110.0);
+    block.reset();
+    assert_eq!(block.step(0.0, 0.0, 3.0).sigma, 0.0, "reset puts the state back on the surface");
+}
+
+#[test]
+fn ismc_boundary_layer_is_linear_inside() {
+    let params = IsmcParams { d_max: 110.0, switching: Switching::Sat { phi: 0.5 } };
+    let mut block = Ismc::new(params, 0.11, 1e-3).unwrap();
+    block.step(2.0, 1.0, 0.5);
+    let out = block.step(2.0, 1.0, 0.52);
+    close(out.u_d, -110.0 * out.sigma / 0.5);
+    let bad = Ismc::new(IsmcParams { d_max: 1.0, switching: Switching::Sat { phi: 0.0 } }, 0.11, 1e-3).unwrap_err();
+    assert_eq!(bad.field, "controller.ismc.phi");
+}
+
+#[test]
+fn gravity_feed_forward_is_spring_deflection() {
+    close(GravityFeedForward::new(&P).step(1.0), 41.16 * 1.0_f64.sin() / 100.0);
+}
+
+fn config(dob: bool, ismc: bool) -> ControllerConfig {
+    let step = Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
+    ControllerConfig {
+        ts: 1e-4,
+        model: P,
+        b0: 0.11,
+        reference: Signal::new("reference.q_d", &[step]).unwrap(),
+        link: LinkPd { kp: 1.0, kd: 0.2 },
+        dob: dob.then_some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
+        gravity_ff: false,
+        motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
+        ismc: ismc.then_some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+    }
+}
+
+#[test]
+fn composition_without_dob_and_ismc_is_pd_idapbc_inertia() {
+    let mut c = Controller::new(&config(false, false)).unwrap();
+    let x = [0.2, 0.3, 0.5, -1.0];
+    let out = c.step(0.0, &x);
+    let th_d = 1.0 + (1.0 - 0.2) - 0.2 * 0.3;
+    let tau = 100.0 * 0.3 + 1.232 * (-1.3);
+    let u0 = 5.0 + -10.0 * (0.5 - th_d) - 5.0 * 0.3;
+    close(out.th_d, th_d);
+    close(out.tau, tau);
+    close(out.u0, u0);
+    close(out.tau_m, 5.0 * u0 - 4.0 * tau);
+    assert_eq!((out.u_d, out.sigma, out.dhat), (0.0, 0.0, 0.0));
+}
+
+#[test]
+fn dob_starts_at_rest_with_zero_estimate() {
+    let mut c = Controller::new(&config(true, true)).unwrap();
+    let out = c.step(0.0, &[0.3, 0.0, 0.3, 0.0]);
+    assert_eq!(out.sigma, 0.0);
+    assert!(out.dhat.abs() < 1e-12, "dhat(t0) = {}", out.dhat);
+    close(out.th_d, 1.0 + 0.7);
+}
+
+#[test]
+fn model_errors_name_the_model_table() {
+    let mut cfg = config(true, true);
+    cfg.model.k = -1.0;
+    assert_eq!(Controller::new(&cfg).unwrap_err().field, "model.K");
+}
