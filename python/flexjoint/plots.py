@@ -32,17 +32,16 @@ def _save(fig, path):
     return fig
 
 
-def plot_result(result, signals, path=None):
-    """One panel per unit of ``signals`` (e.g. rad, N m) against time."""
-    groups: dict[str, list[str]] = {}
-    for name in signals:
-        groups.setdefault(UNITS[name], []).append(name)
-    fig, axes = plt.subplots(len(groups), 1, sharex=True, figsize=(8, 2.2 * len(groups)), squeeze=False)
+def plot_result(result, panels, path=None):
+    """One panel per item of ``panels`` against time; an item is a signal name or a tuple of
+    names that share a panel (and a unit)."""
+    panels = [(p,) if isinstance(p, str) else tuple(p) for p in panels]
+    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 2.0 * len(panels)), squeeze=False)
     t = result["t"]
-    for ax, (unit, names) in zip(axes[:, 0], groups.items()):
+    for ax, names in zip(axes[:, 0], panels):
         for name in names:
             ax.plot(t, result[name], label=name, lw=0.8)
-        ax.set_ylabel(f"[{unit}]")
+        ax.set_ylabel(f"{', '.join(names)} [{UNITS[names[0]]}]", fontsize=8)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
     axes[-1, 0].set_xlabel("t [s]")

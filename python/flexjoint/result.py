@@ -97,11 +97,9 @@ class SimulationResult:
         np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
         return path
 
-    def plot(self, signals=("e", "th_d", "th", "tau_m", "sigma"), path: str | Path | None = None):
-        """One panel per unit group of ``signals`` against time; saves to ``path`` if given.
-
-        Returns the matplotlib Figure.
-        """
+    def plot(self, panels=("e", ("th_d", "th"), "tau_m", "sigma"), path: str | Path | None = None):
+        """Signals against time, one panel per item of ``panels`` (a name, or a tuple of names
+        sharing a panel); saves to ``path`` if given. Returns the matplotlib Figure."""
         from .plots import plot_result
 
-        return plot_result(self, signals, path)
+        return plot_result(self, panels, path)
