@@ -14,7 +14,7 @@ setup:
 	@$(VENV)/bin/maturin develop --release --extras $(EXTRAS) -q
 
 reproduce: setup
-	$(VENV)/bin/flexjoint reproduce --out $(OUT)
+	$(VENV)/bin/flexjoint reproduce --out $(OUT) --readme README.md
 
 test: setup test-rust test-python
 
