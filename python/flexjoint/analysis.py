@@ -1,0 +1,407 @@
+"""Linear analysis of the closed loop: linearisation at q_d, poles, margins, disturbance gains.
+
+The closed loop of a scenario (plant eq. 1, DOB filters T-eqs. 9-9b, link PD T-eq. 6, gravity
+feed-forward T-eq. 8, IDA-PBC law eq. 27 or T-eq. 15, inertia reduction eq. 2; the ISMC off)
+is linear except for gravity, so its linearisation at the operating point q* (the steady part
+of q_d) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 19). Signals are deviations from
+the equilibrium the DOB settles to. ``docs/theory.md``, section "Linear analysis", derives it.
+
+Two forms:
+
+- continuous (default): the DOB filters as their continuous transfer functions, exact in the
+  limit Ts -> 0, the form for Bode plots;
+- ``discrete=True``: the sampled-data loop at Ts — plant discretised by ZOH (T-eq. 10), the
+  core's own discretised filters (``Controller.dob_filters()``), disturbances held over the
+  period — whose spectral radius says whether the chosen Ts is stable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import control
+import numpy as np
+import scipy.linalg
+
+from .scenario import Scenario
+
+INPUTS = ["q_d", "tau_f", "tau_ext"]
+OUTPUTS = ["e", "th_d", "tau_m"]
+
+
+def operating_point(scenario: Scenario) -> float:
+    """q*: the steady part of the reference (constants and steps; sine terms left out) [rad]."""
+    return float(sum(t["amplitude"] for t in scenario.get("reference.q_d") if t["kind"] in ("constant", "step")))
+
+
+# --- DOB filters in continuous time (mirrors crates/flexjoint-core/src/filter.rs) ------------
+
+def _lag_chain(order: int, w: float):
+    """Q(s) = w^m/(s + w)^m as ``order`` lags in series (eq. 9 with E1)."""
+    a = np.zeros((order, order))
+    for i in range(order):
+        a[i, i] = -w
+        if i > 0:
+            a[i, i - 1] = w
+    b = np.zeros((order, 1))
+    c = np.zeros((1, order))
+    if order:
+        b[0, 0] = w
+        c[0, -1] = 1.0
+        d = np.zeros((1, 1))
+    else:
+        d = np.ones((1, 1))
+    return a, b, c, d
+
+
+def _series(first, second):
+    """y = second(first(u)) for state-space tuples (A, B, C, D)."""
+    a1, b1, c1, d1 = first
+    a2, b2, c2, d2 = second
+    n1, n2 = a1.shape[0], a2.shape[0]
+    a = np.block([[a1, np.zeros((n1, n2))], [b2 @ c1, a2]])
+    b = np.vstack([b1, b2 @ d1])
+    c = np.hstack([d2 @ c1, c2])
+    return a, b, c, d2 @ d1
+
+
+def dob_filters_continuous(order: int, w: float, m: float, d: float, k: float):
+    """Continuous Q(s) and Q(s) G_n^-1(s) of the DOB as (A, B, C, D) tuples (T-eqs. 9, 9b).
+
+    Q G_n^-1 = [w/(s+w)]^(m-1) * w (M s^2 + D s + K)/((s + w)(D s + K)): m - 1 lags, then one
+    biproper section (b2 s^2 + b1 s + b0)/(s^2 + a1 s + a0) in controllable canonical form.
+    """
+    b2, b1, b0, a1, a0 = w * m / d, w, w * k / d, k / d + w, w * k / d
+    section = (np.array([[0.0, 1.0], [-a0, -a1]]), np.array([[0.0], [1.0]]),
+               np.array([[b0 - b2 * a0, b1 - b2 * a1]]), np.array([[b2]]))
+    return _lag_chain(order, w), _series(_lag_chain(order - 1, w), section)
+
+
+def _zoh(a: np.ndarray, b: np.ndarray, ts: float):
+    """Ad = e^{A Ts}, Bd = int_0^Ts e^{A s} ds B from the augmented exponential (T-eq. 10)."""
+    n, m = a.shape[0], b.shape[1]
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n], aug[:n, n:] = a, b
+    e = scipy.linalg.expm(aug * ts)
+    return e[:n, :n], e[:n, n:]
+
+
+# --- the closed loop ------------------------------------------------------------------------
+
+@dataclass
+class _Loop:
+    """Linear expressions over z = [x, inputs] and the state update rows."""
+
+    nx: int
+    extra: list
+    rows: np.ndarray = field(default=None)
+
+    def unit(self, i):
+        v = np.zeros(self.nx + len(self.extra))
+        v[i] = 1.0
+        return v
+
+
+def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
+    data = scenario.data
+    p, mdl = data["plant"], data["model"]
+    c = data["controller"]
+    link, dob, ida = data["controller.link"], data["controller.dob"], data["controller.idapbc"]
+    b0, ts = c["B0"], data["sim"]["Ts"]
+    q_star = operating_point(scenario)
+
+    if dob["enabled"]:
+        if discrete:
+            from .api import Controller
+
+            f = Controller(scenario.with_values({"controller.ismc.enabled": False})).dob_filters()
+            qf = tuple(np.atleast_2d(np.array(v, dtype=float)) for v in f["Q"])
+            gf = tuple(np.atleast_2d(np.array(v, dtype=float)) for v in f["QGinv"])
+            qf = (qf[0].reshape(len(f["Q"][1]), -1), qf[1].reshape(-1, 1), qf[2].reshape(1, -1), qf[3].reshape(1, 1))
+            gf = (gf[0].reshape(len(f["QGinv"][1]), -1), gf[1].reshape(-1, 1), gf[2].reshape(1, -1),
+                  gf[3].reshape(1, 1))
+        else:
+            qf, gf = dob_filters_continuous(dob["order"], dob["cutoff"], mdl["M"], mdl["D"], mdl["K"])
+        if abs(qf[3][0, 0]) > 0:
+            raise ValueError("Q(s) must be strictly proper")
+    else:
+        qf = gf = (np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1)))
+    nq, ng = qf[0].shape[0], gf[0].shape[0]
+    nx = 4 + ng + nq
+    extra = list(INPUTS) + (["th_d_in"] if break_motor_reference else [])
+    loop = _Loop(nx, extra)
+    u = loop.unit
+    qv, dqv, thv, dthv = (u(i) for i in range(4))
+    qd, tf, te = u(nx), u(nx + 1), u(nx + 2)
+    g_slots, q_slots = slice(4, 4 + ng), slice(4 + ng, nx)
+
+    # Link PD, T-eq. 6 (q_d' = 0: a step reference), and gravity feed-forward, T-eq. 8.
+    th_c = (1 + link["kp"]) * qd - link["kp"] * qv - link["kd"] * dqv
+    if c["gravity_ff"]:
+        th_c = th_c + mdl["mgl"] * math.cos(q_star) / mdl["K"] * qd
+    # DOB, T-eq. 9: dhat = Q G_n^-1 [q] - Q [v]; th_d = th_c - dhat (eq. 10).
+    if dob["enabled"]:
+        dhat = np.zeros_like(qv)
+        dhat[g_slots] = gf[2][0]
+        dhat += gf[3][0, 0] * qv
+        dhat[q_slots] -= qf[2][0]
+        th_d = th_c - dhat
+        v = th_d if dob["input"] == "command" else thv
+    else:
+        th_d = th_c
+    th_d_motor = u(nx + 3) if break_motor_reference else th_d
+    # IDA-PBC: eq. 27 as printed, or T-eq. 15.
+    if ida["law"] == "paper":
+        u0 = ida["Kd"] * dthv + ida["Kp_prime"] * (thv - th_d_motor) + ida["Kf"] * (thv - qv)
+    else:
+        kp_, r4, r5 = ida["Kp"], ida["r4"], ida["r5"]
+        u0 = ((mdl["D"] - r4 * b0**2) * dthv - 2 * mdl["D"] * dqv - (1 + 2 * r5 * b0) * kp_ * (thv - th_d_motor)
+              - 2 * r5 * b0 * mdl["K"] * (thv - qv))
+    # Inertia reduction, eq. 2, with the model's joint torque.
+    tau_hat = mdl["K"] * (thv - qv) + mdl["D"] * (dthv - dqv)
+    ratio = mdl["B"] / b0
+    tau_m = ratio * u0 + (1 - ratio) * tau_hat
+
+    # Plant eq. 1 linearised at q*: gravity stiffness mgl cos q* (T-eq. 19).
+    kg = p["mgl"] * math.cos(q_star)
+    ap = np.array([[0, 1, 0, 0],
+                   [-(p["K"] + kg) / p["M"], -p["D"] / p["M"], p["K"] / p["M"], p["D"] / p["M"]],
+                   [0, 0, 0, 1],
+                   [p["K"] / p["B"], p["D"] / p["B"], -p["K"] / p["B"], -p["D"] / p["B"]]])
+    bp = np.array([[0, 0, 0], [0, 0, 1 / p["M"]], [0, 0, 0], [1 / p["B"], 1 / p["B"], 0]])  # tau_m, tau_f, tau_ext
+    if discrete:
+        ap, bp = _zoh(ap, bp, ts)
+    xp = np.vstack([qv, dqv, thv, dthv])
+    rows = ap @ xp + np.outer(bp[:, 0], tau_m) + np.outer(bp[:, 1], tf) + np.outer(bp[:, 2], te)
+    filt_rows = []
+    if dob["enabled"]:
+        for i in range(ng):
+            r = np.zeros_like(qv)
+            r[g_slots] = gf[0][i]
+            filt_rows.append(r + gf[1][i, 0] * qv)
+        for i in range(nq):
+            r = np.zeros_like(qv)
+            r[q_slots] = qf[0][i]
+            filt_rows.append(r + qf[1][i, 0] * v)
+    rows = np.vstack([rows] + filt_rows) if filt_rows else rows
+    tau_p = p["K"] * (thv - qv) + p["D"] * (dthv - dqv)
+    outs = {"e": qv - qd, "th_d": th_d, "tau_m": tau_m, "q": qv, "th": thv, "u0": u0,
+            "motor_balance": tau_m - tau_p}  # B th'' at rest (eq. 1): zero in equilibrium
+    states = ["q", "dq", "th", "dth"] + [f"dob.QGinv{i}" for i in range(ng)] + [f"dob.Q{i}" for i in range(nq)]
+    return rows, outs, states, extra, nx
+
+
+def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
+    """The closed loop linearised at q_d, ISMC off (T-eq. 19).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Any scenario; ``controller.ismc`` is ignored (the ISMC is off in the linear model).
+    discrete : bool
+        False: continuous filters (Ts -> 0). True: the sampled-data loop at ``sim.Ts`` with the
+        core's discretised filters, the plant discretised by ZOH, disturbances held per period.
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs ``q_d, tau_f, tau_ext`` [rad, N m, N m] (deviations; q_d' is not fed forward),
+        outputs ``e, th_d, tau_m`` [rad, rad, N m] (deviations from the equilibrium),
+        states ``q, dq, th, dth`` then the DOB filter states.
+    """
+    rows, outs, states, extra, nx = _build(scenario, discrete, False)
+    c = np.vstack([outs[n] for n in OUTPUTS])
+    return control.ss(rows[:, :nx], rows[:, nx:], c[:, :nx], c[:, nx:], scenario.get("sim.Ts") if discrete else 0,
+                      inputs=INPUTS, outputs=OUTPUTS, states=states, name=f"{scenario.name} (linearised)")
+
+
+def motor_reference_loop(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
+    """The loop broken at the motor reference: input th_d as the motor law sees it, outputs.
+
+    Returns
+    -------
+    control.StateSpace
+        Input ``th_d_in`` (what the IDA-PBC law is given); outputs ``th_d`` (what the DOB computes),
+        ``th`` and ``q``. With q_d and the disturbances at zero, closing th_d_in = th_d gives back
+        :func:`linearize`; the loop gain in the negative-feedback convention is L = -th_d/th_d_in.
+    """
+    rows, outs, states, extra, nx = _build(scenario, discrete, True)
+    names = ["th_d", "th", "q"]
+    c = np.vstack([outs[n] for n in names])
+    sel = nx + 3
+    return control.ss(rows[:, :nx], rows[:, sel:sel + 1], c[:, :nx], c[:, sel:sel + 1],
+                      scenario.get("sim.Ts") if discrete else 0, inputs=["th_d_in"], outputs=names, states=states)
+
+
+def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
+    """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free.
+
+    Held: the motor law against the spring alone; for the paper's gains |K_p'|/(K + |K_f| + |K_p'|)
+    = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 19). The DOB's
+    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 20).
+    """
+    rows, outs, states, extra, nx = _build(scenario, False, True)
+    bal = outs["motor_balance"]
+    held = -bal[nx + 3] / bal[2]
+    # Link free: solve the static plant rows (q' = th' = 0) for q, th per unit th_d_in.
+    p = scenario.data["plant"]
+    kg = p["mgl"] * math.cos(operating_point(scenario))
+    # link: K (th - q) = kg q ; motor: bal_q q + bal_th th + bal_in = 0
+    a = np.array([[-(p["K"] + kg), p["K"]], [bal[0], bal[2]]])
+    q_th = np.linalg.solve(a, np.array([0.0, -bal[nx + 3]]))
+    return float(held), float(q_th[1])
+
+
+def disturbance_frequencies(scenario: Scenario) -> list[float]:
+    """Angular frequencies of the sine terms of tau_f and tau_ext [rad/s] (5 rad/s if none)."""
+    omegas = sorted({t["omega"] for key in ("disturbance.tau_f", "disturbance.tau_ext")
+                     for t in scenario.get(key) if t["kind"] == "sine" and t["omega"] > 0})
+    return omegas or [5.0]
+
+
+def gain(sys: control.StateSpace, inp: str, out: str, omega: float) -> complex:
+    """The frequency response of ``sys`` from ``inp`` to ``out`` at ``omega`` [rad/s]."""
+    i, o = sys.input_labels.index(inp), sys.output_labels.index(out)
+    a, b, c, d = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
+    z = np.exp(1j * omega * sys.dt) if sys.isdtime(strict=True) else 1j * omega
+    return complex((c[o] @ np.linalg.solve(z * np.eye(a.shape[0]) - a, b[:, i]) + d[o, i]))
+
+
+def predicted_error_amplitude(scenario: Scenario, sys: control.StateSpace | None = None) -> float:
+    """Steady-state amplitude of e for the scenario's sine disturbances, by superposition [rad].
+
+    Exact for one sine (or several at one frequency and phase); an upper bound otherwise.
+    """
+    sys = linearize(scenario) if sys is None else sys
+    total = 0.0
+    for key, inp in (("disturbance.tau_f", "tau_f"), ("disturbance.tau_ext", "tau_ext")):
+        for t in scenario.get(key):
+            if t["kind"] == "sine":
+                total += abs(t["amplitude"]) * abs(gain(sys, inp, "e", t["omega"]))
+    return total
+
+
+@dataclass
+class Analysis:
+    """Everything ``flexjoint analyze`` reports (see :func:`analyze`)."""
+
+    scenario: Scenario
+    closed_loop: control.StateSpace
+    poles: np.ndarray
+    stable: bool
+    discrete_radius: float
+    discrete_stable: bool
+    margins: dict
+    motor_dc_gain: float
+    motor_dc_gain_held: float
+    gains: dict
+    predicted_amplitude: float
+    operating_point: float
+
+    def lines(self) -> list[str]:
+        """The report as text lines, the stability verdict first."""
+        s = self.scenario
+        out = [f"{s.name}: closed loop linearised at q* = {self.operating_point:g} rad, ISMC off: "
+               + ("STABLE" if self.stable else "UNSTABLE")
+               + f"; sampled at Ts = {s.get('sim.Ts'):g} s: spectral radius {self.discrete_radius:.9f} "
+               + ("(stable)" if self.discrete_stable else "(UNSTABLE)")]
+        out.append("closed-loop poles [1/s]:")
+        for p in sorted(self.poles, key=lambda z: (z.real, z.imag)):
+            if p.imag < -1e-9:
+                continue
+            wn = abs(p)
+            zeta = -p.real / wn if wn > 0 else float("nan")
+            txt = f"{p.real:.6g}" + (f" +/- {p.imag:.6g}j" if p.imag > 1e-9 else "")
+            out.append(f"  {txt:34s} |p| = {wn:10.5g}  zeta = {zeta:8.4f}")
+        m = self.margins
+        out.append("loop broken at the motor reference th_d (L = -th_d/th_d_in):")
+        out.append(f"  gain margin {m['gm_db']:.4g} dB at {m['w_gm']:.5g} rad/s, phase margin {m['pm_deg']:.4g} deg "
+                   f"at {m['w_pm']:.5g} rad/s, stability margin (min |1 + L|) {m['sm']:.4g} at {m['w_sm']:.5g} rad/s")
+        out.append(f"  motor loop DC gain th/th_d: {self.motor_dc_gain_held:.5g} with the link held, "
+                   f"{self.motor_dc_gain:.5g} with the link free (the DOB's nominal model assumes 1)")
+        out.append("gain to the link error e at the disturbance frequency:")
+        for w, g in self.gains.items():
+            out.append(f"  w = {w:g} rad/s: |e/tau_ext| = {abs(g['tau_ext']):.5g} rad/(N m) "
+                       f"({np.degrees(np.angle(g['tau_ext'])):.4g} deg), |e/tau_f| = {abs(g['tau_f']):.5g} rad/(N m) "
+                       f"({np.degrees(np.angle(g['tau_f'])):.4g} deg)")
+        out.append(f"predicted steady-state amplitude of e (no ISMC): {self.predicted_amplitude:.5g} rad")
+        return out
+
+
+def _margins(loop: control.StateSpace) -> dict:
+    l_tf = -loop[0, 0]  # L = -th_d/th_d_in
+    gm, pm, sm, w_gm, w_pm, w_sm = control.stability_margins(l_tf)
+    gm_db = 20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else float("inf")
+    return {"gm_db": gm_db, "pm_deg": float(pm), "sm": float(sm), "w_gm": float(w_gm), "w_pm": float(w_pm),
+            "w_sm": float(w_sm)}
+
+
+def analyze(scenario: Scenario) -> Analysis:
+    """Linearises ``scenario`` and computes poles, margins and disturbance gains; simulates nothing.
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    Analysis
+        ``stable`` (continuous model) and ``discrete_stable`` (sampled-data model at Ts) say
+        whether the linearised closed loop is asymptotically stable.
+    """
+    sys = linearize(scenario)
+    poles = np.linalg.eigvals(np.asarray(sys.A))
+    stable = bool(np.all(poles.real < 0))
+    dsys = linearize(scenario, discrete=True)
+    radius = float(np.max(np.abs(np.linalg.eigvals(np.asarray(dsys.A)))))
+    loop = motor_reference_loop(scenario)
+    margins = _margins(loop)
+    held, free = motor_dc_gains(scenario)
+    gains = {w: {"tau_ext": gain(sys, "tau_ext", "e", w), "tau_f": gain(sys, "tau_f", "e", w)}
+             for w in disturbance_frequencies(scenario)}
+    return Analysis(scenario, sys, poles, stable, radius, radius < 1.0, margins, free, held, gains,
+                    predicted_error_amplitude(scenario, sys), operating_point(scenario))
+
+
+def bode_plots(analysis: Analysis, path: str | Path) -> Path:
+    """Writes a PNG: |e/tau_ext|, |e/tau_f| of the closed loop and L at the motor reference.
+
+    Returns the path written.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    w = np.logspace(-1, 4, 600)
+    sys = analysis.closed_loop
+    loop = motor_reference_loop(analysis.scenario)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    for col, (label, resp) in enumerate([
+        ("closed loop: e / tau_ext, e / tau_f", [("e/tau_ext", [gain(sys, "tau_ext", "e", x) for x in w]),
+                                                 ("e/tau_f", [gain(sys, "tau_f", "e", x) for x in w])]),
+        ("loop broken at th_d: L = -th_d/th_d_in", [("L", [-gain(loop, "th_d_in", "th_d", x) for x in w])]),
+    ]):
+        for name, h in resp:
+            h = np.asarray(h)
+            axes[0, col].loglog(w, np.abs(h), label=name)
+            axes[1, col].semilogx(w, np.degrees(np.unwrap(np.angle(h))), label=name)
+        axes[0, col].set_title(label)
+        axes[0, col].legend()
+        for wd in analysis.gains:
+            for ax in axes[:, col]:
+                ax.axvline(wd, color="grey", lw=0.8, ls=":")
+        axes[1, col].set_xlabel("omega [rad/s]")
+    axes[0, 0].set_ylabel("|G| [rad/(N m)]")
+    axes[0, 1].set_ylabel("|L|")
+    axes[1, 0].set_ylabel("phase [deg]")
+    for ax in axes.flat:
+        ax.grid(True, which="both", alpha=0.3)
+    fig.suptitle(f"{analysis.scenario.name}: linearised at q* = {analysis.operating_point:g} rad (ISMC off)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,60 @@
+"""Linear analysis of a scenario: closed-loop poles, margins at the motor reference, disturbance gains, Bode plots.
+
+The closed loop is linearised at q_d with the ISMC off (docs/theory.md, "Linear analysis").
+An unstable linearisation is reported first and the command exits with status 1; with
+--simulate the nonlinear run (ISMC off) is then skipped, since its steady state would mean
+nothing.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..analysis import analyze, bode_plots
+from ..api import _as_scenario, simulate
+
+
+def add_arguments(parser):
+    parser.add_argument("scenario", help="scenario TOML file")
+    parser.add_argument("--out", default=None, help="folder for the Bode plot PNG (default: results/<scenario name>)")
+    parser.add_argument("--simulate", action="store_true",
+                        help="also run the nonlinear simulation with the ISMC off and compare the steady-state "
+                             "error amplitude with the linear prediction")
+
+
+def steady_amplitude(result, omega: float, t_from: float) -> float:
+    """Amplitude of the sinusoid at ``omega`` in e(t) for t >= t_from, by least squares [rad]."""
+    t = result["t"]
+    keep = t >= t_from
+    tt, e = t[keep], result.e[keep]
+    basis = np.column_stack([np.sin(omega * tt), np.cos(omega * tt), np.ones_like(tt)])
+    coef, *_ = np.linalg.lstsq(basis, e, rcond=None)
+    return float(np.hypot(coef[0], coef[1]))
+
+
+def run(args) -> int:
+    scenario = _as_scenario(args.scenario)
+    a = analyze(scenario)
+    for line in a.lines():
+        print(line)
+    out = Path(args.out or Path("results") / scenario.name)
+    out.mkdir(parents=True, exist_ok=True)
+    png = bode_plots(a, out / f"{scenario.name}_bode.png")
+    print(f"wrote {png}")
+    if not (a.stable and a.discrete_stable):
+        print(f"{scenario.name}: the linearised closed loop is UNSTABLE; nothing simulated")
+        return 1
+    if args.simulate:
+        omegas = list(a.gains)
+        if len(omegas) != 1:
+            print("--simulate compares one disturbance frequency; this scenario has", omegas)
+            return 0
+        s = scenario.with_values({"controller.ismc.enabled": False})
+        result = simulate(s).check()
+        t_end = s.get("sim.T")
+        measured = steady_amplitude(result, omegas[0], t_end / 2)
+        print(f"nonlinear simulation, ISMC off, t in [{t_end / 2:g}, {t_end:g}] s: amplitude of e = {measured:.5g} rad; "
+              f"linear prediction {a.predicted_amplitude:.5g} rad (ratio {measured / a.predicted_amplitude:.4f})")
+    return 0
