@@ -102,3 +102,11 @@ def test_with_values_revalidates_and_switches_law():
 def test_toml_dict_round_trip():
     s = fj.load_scenario(PAPER / "ismc_nodob_mismatched.toml")
     assert fj.scenario_from_dict(s.to_toml_dict()).data == s.data
+
+
+def test_docs_list_every_key_as_the_validator_knows_it():
+    from flexjoint.scenario import schema_markdown
+
+    from conftest import ROOT
+
+    assert schema_markdown() in (ROOT / "docs" / "scenarios.md").read_text()

@@ -101,7 +101,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "controller.link": {
         "kp": _number(1.0, _non_negative, "finite numbers >= 0", "proportional gain [rad/rad]"),
-        "kd": _number(0.2, _non_negative, "finite numbers >= 0", "derivative gain [s]"),
+        "kd": _number(0.3, _non_negative, "finite numbers >= 0", "derivative gain [s]"),
     },
     "controller.dob": {
         "enabled": Field("bool", True),
@@ -361,3 +361,14 @@ def load_scenario(path: str | Path) -> Scenario:
 def scenario_from_dict(raw: dict) -> Scenario:
     """Validates a scenario given as nested dicts (the TOML structure)."""
     return Scenario(validate(copy.deepcopy(raw)))
+
+
+def schema_markdown() -> str:
+    """The key reference of docs/scenarios.md, generated from :data:`SCHEMA`."""
+    lines = ["| key | type | default | allowed | meaning |", "|---|---|---|---|---|"]
+    for table, fields in SCHEMA.items():
+        for key, spec in fields.items():
+            default = "required" if spec.default is REQUIRED else ("—" if spec.default is None else repr(spec.default))
+            name = f"{table}.{key}" if table else key
+            lines.append(f"| `{name}` | {spec.kind} | {default} | {spec.allowed or 'any'} | {spec.doc} |")
+    return "\n".join(lines)
