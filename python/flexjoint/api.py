@@ -18,7 +18,7 @@ def _as_scenario(scenario: Scenario | str | Path) -> Scenario:
 
 
 def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationResult:
-    """Runs one scenario in the Rust core (GIL released).
+    """Runs one scenario in the Rust core (GIL released), or with the plant backend ``sim.backend`` names.
 
     Parameters
     ----------
@@ -32,6 +32,10 @@ def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationRes
         A diverged run returns normally with ``result.diverged`` set; call ``.check()`` to raise.
     """
     scenario = _as_scenario(scenario)
+    if scenario.get("sim.backend") != "builtin":  # a plant backend, docs/backends.md
+        from .backends import simulate_with_backend
+
+        return simulate_with_backend(scenario, log)
     try:
         raw = _core.simulate(scenario.to_core(), log, scenario.get("sim.decimate"))
     except ValueError as e:

@@ -88,6 +88,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "decimate": Field("int", 1, lambda v: v >= 1, "integers >= 1", "log every n-th period"),
         "max_abs": _number(1e6, _positive, "finite numbers > 0", "a |state| or |tau_m| beyond this is divergence"),
         "metrics_from": _number(2.0, _non_negative, "finite numbers >= 0", "start of the metrics window [s]"),
+        "backend": Field("str", "builtin", lambda v: v in ("builtin", "mujoco"), "builtin, mujoco",
+                         "plant engine: the Rust core, or MuJoCo (docs/backends.md)"),
     },
     "initial": {k: _number(0.0, doc=f"{k}(0)") for k in ("q", "dq", "th", "dth")},
     "reference": {"q_d": Field("signal", 1.0, doc="link reference [rad]; a number is a step at t = 0")},

@@ -1,0 +1,145 @@
+"""MuJoCo plant backend: the flexible joint of eq. 1 as a MuJoCo model (``sim.backend = "mujoco"``).
+
+The model (:func:`model_xml`):
+
+- a motor rotor: a body on a hinge ``motor`` (axis y) with inertia B about the axis and its
+  centre of mass on the axis, so gravity does not act on it; a ``motor`` actuator applies tau_m;
+- a link: a body on a hinge ``link`` (same axis) whose centre of mass hangs a distance l below
+  the axis, with mass m = mgl/(g l) and inertia about the axis m l^2 + I_c = M, so gravity gives
+  -mgl sin q (q = 0 hanging down, as g(q) = mgl sin q in eq. 1); l = M g/(2 mgl) puts half of M
+  in the point mass;
+- the joint spring-damper as a fixed tendon of length th - q with stiffness K, damping D and
+  rest length 0, so its force K (th - q) + D (th' - q') is the joint torque tau of eq. 1.
+
+MuJoCo integrates with its RK4 integrator at h = Ts/substeps, contacts and constraints off.
+The disturbances enter as applied joint forces (``qfrc_applied``): tau_f on the motor hinge,
+tau_ext on the link hinge, evaluated at the midpoint t + h/2 of each MuJoCo step (MuJoCo holds
+applied forces over a step; the midpoint keeps that second-order accurate).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: Gravity used in the model [m/s^2]; only the product mgl matters.
+GRAVITY = 9.81
+
+
+def _signal(terms):
+    """A Python function for a scenario signal (constant, step and sine terms)."""
+
+    def value(t: float) -> float:
+        v = 0.0
+        for term in terms:
+            kind, a = term["kind"], term["amplitude"]
+            if kind == "constant":
+                v += a
+            elif t >= term["t0"]:
+                v += a if kind == "step" else a * math.sin(term["omega"] * (t - term["t0"]) + term["phase"])
+        return v
+
+    return value
+
+
+def model_xml(plant: dict, timestep: float) -> str:
+    """MJCF of the flexible joint for plant parameters ``plant`` (M, mgl, K, D, B).
+
+    Parameters
+    ----------
+    plant : dict
+        The scenario's ``plant`` table.
+    timestep : float
+        MuJoCo step h [s].
+    """
+    m_link, mgl, k, d, b = plant["M"], plant["mgl"], plant["K"], plant["D"], plant["B"]
+    if mgl > 0:
+        arm = m_link * GRAVITY / (2 * mgl)
+        mass = mgl / (GRAVITY * arm)
+    else:
+        arm, mass = 0.0, 1.0
+    ic = m_link - mass * arm**2
+    return f"""<mujoco model="flexjoint">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="{timestep!r}" integrator="RK4" gravity="0 0 {-GRAVITY!r}">
+    <flag contact="disable" constraint="disable"/>
+  </option>
+  <worldbody>
+    <body name="rotor">
+      <joint name="motor" type="hinge" axis="0 1 0"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="{b!r} {b!r} {b!r}"/>
+    </body>
+    <body name="link">
+      <joint name="link" type="hinge" axis="0 1 0"/>
+      <inertial pos="0 0 {-arm!r}" mass="{mass!r}" diaginertia="{ic!r} {ic!r} {ic!r}"/>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="joint_spring" stiffness="{k!r}" damping="{d!r}" springlength="0 0">
+      <joint joint="motor" coef="1"/>
+      <joint joint="link" coef="-1"/>
+    </fixed>
+  </tendon>
+  <actuator>
+    <motor name="tau_m" joint="motor" gear="1"/>
+  </actuator>
+</mujoco>
+"""
+
+
+class MujocoPlant:
+    """The scenario's plant in MuJoCo, one control period per :meth:`advance`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Uses ``plant``, ``disturbance``, ``sim.Ts`` and ``sim.substeps``.
+
+    Raises
+    ------
+    ImportError
+        If the ``mujoco`` package is missing (install the ``mujoco`` extra).
+    """
+
+    def __init__(self, scenario):
+        try:
+            import mujoco
+        except ImportError as e:  # pragma: no cover - depends on the environment
+            raise ImportError("sim.backend = \"mujoco\" needs the mujoco package: pip install 'flexjoint[mujoco]'") from e
+        self._mj = mujoco
+        self.ts = scenario.get("sim.Ts")
+        self.substeps = scenario.get("sim.substeps")
+        self.h = self.ts / self.substeps
+        self.xml = model_xml(scenario.data["plant"], self.h)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        self._motor = self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "motor")]
+        self._link = self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "link")]
+        self._qm = self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "motor")]
+        self._ql = self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "link")]
+        self.tau_f = _signal(scenario.get("disturbance.tau_f"))
+        self.tau_ext = _signal(scenario.get("disturbance.tau_ext"))
+
+    def reset(self, x0) -> None:
+        """Sets (q, q', th, th') at t = 0."""
+        self._mj.mj_resetData(self.model, self.data)
+        self.data.qpos[self._ql], self.data.qvel[self._link] = x0[0], x0[1]
+        self.data.qpos[self._qm], self.data.qvel[self._motor] = x0[2], x0[3]
+        self.data.time = 0.0
+        self._mj.mj_forward(self.model, self.data)
+
+    def state(self) -> np.ndarray:
+        """(q, q', th, th') now."""
+        d = self.data
+        return np.array([d.qpos[self._ql], d.qvel[self._link], d.qpos[self._qm], d.qvel[self._motor]])
+
+    def advance(self, t: float, tau_m: float) -> None:
+        """One control period from ``t``: tau_m held, ``substeps`` MuJoCo RK4 steps."""
+        d, h = self.data, self.h
+        d.ctrl[0] = tau_m
+        for j in range(self.substeps):
+            mid = t + (j + 0.5) * h
+            d.qfrc_applied[self._motor] = self.tau_f(mid)
+            d.qfrc_applied[self._link] = self.tau_ext(mid)
+            self._mj.mj_step(self.model, d)
