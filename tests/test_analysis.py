@@ -159,3 +159,25 @@ def test_analyze_command_writes_bode_png(tmp_path, capsys):
     assert "gain margin" in out and "|e/tau_ext|" in out
     png = tmp_path / "idapbc_mismatched_bode.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("ts", [1e-4, 1e-3])
+def test_ismc_chattering_band_of_t_eq_18(ts):
+    # |sigma| <= Ts (d_max + |d|)/B0^2 with d = (B0/B) tau_f (E6), and the band is reached.
+    from flexjoint.commands.convergence import chattering_band
+
+    s = flexjoint.load_scenario(PAPER / "proposed_matched.toml").with_values({"sim.Ts": ts, "sim.T": 4.0})
+    r = flexjoint.simulate(s).check()
+    band = chattering_band(s, ts)
+    assert band == pytest.approx(ts * (110 + 0.11 / 0.55 * 100) / 0.11**2)
+    assert 0.98 * band < r.metrics()["max_sigma"] <= band * 1.001
+
+
+def test_convergence_report_tables_every_ts_and_substep():
+    from flexjoint.commands.convergence import SUBSTEPS, TS, report
+
+    s = flexjoint.load_scenario(PAPER / "proposed_matched.toml").with_values({"sim.T": 3.0})
+    text = report([s])
+    rows = [line for line in text.splitlines() if line.startswith("| 1e-05") or line.startswith("| 0.00")]
+    assert len(rows) == len(TS) * len(SUBSTEPS)
+    assert "scales as Ts^0.9" in text or "scales as Ts^1.0" in text
