@@ -181,3 +181,15 @@ def test_convergence_report_tables_every_ts_and_substep():
     rows = [line for line in text.splitlines() if line.startswith("| 1e-05") or line.startswith("| 0.00")]
     assert len(rows) == len(TS) * len(SUBSTEPS)
     assert "scales as Ts^0.9" in text or "scales as Ts^1.0" in text
+
+
+def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
+    # With a stiff motor law (T-eq. 15, K_p large) th follows th_d and the closed loop tends to
+    # the DOB's nominal design (T-eq. 20); with the paper's soft motor loop it is far from it.
+    s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml")
+    ideal = abs(A.ideal_motor_gain(s, 5.0))
+    stiff = s.with_values({"controller.idapbc.law": "matched", "controller.idapbc.Kp": 1e5, "controller.idapbc.r4": 515.0})
+    assert A.analyze(stiff).stable
+    assert abs(A.gain(A.linearize(stiff), "tau_ext", "e", 5.0)) == pytest.approx(ideal, rel=0.03)
+    paper = abs(A.gain(A.linearize(s), "tau_ext", "e", 5.0))
+    assert paper > 5 * ideal

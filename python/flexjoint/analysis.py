@@ -254,6 +254,28 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
     return float(held), float(q_th[1])
 
 
+def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
+    """e/tau_ext at ``omega`` if the motor tracked its reference exactly (th = th_d).
+
+    The DOB's design assumption (T-eq. 20): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
+    driven by th = u_b, with u_b (1 - Q) = th_c - Q G_n^-1 q and th_c = -(k_p + k_d s) q
+    (deviations), so e/tau_ext = P_d/(1 + G C), C = (k_p + k_d s + Q G_n^-1)/(1 - Q),
+    P_d = 1/(M s^2 + D s + K + mgl cos q*). Without the DOB, C = k_p + k_d s.
+    """
+    data = scenario.data
+    p, mdl, link, dob = data["plant"], data["model"], data["controller.link"], data["controller.dob"]
+    sv = 1j * omega
+    kg = p["mgl"] * math.cos(operating_point(scenario))
+    den = p["M"] * sv**2 + p["D"] * sv + p["K"] + kg
+    g, pd = (p["D"] * sv + p["K"]) / den, 1 / den
+    c = link["kp"] + link["kd"] * sv
+    if dob["enabled"]:
+        q = (dob["cutoff"] / (sv + dob["cutoff"])) ** dob["order"]
+        gn = (mdl["D"] * sv + mdl["K"]) / (mdl["M"] * sv**2 + mdl["D"] * sv + mdl["K"])
+        c = (c + q / gn) / (1 - q)
+    return complex(pd / (1 + g * c))
+
+
 def disturbance_frequencies(scenario: Scenario) -> list[float]:
     """Angular frequencies of the sine terms of tau_f and tau_ext [rad/s] (5 rad/s if none)."""
     omegas = sorted({t["omega"] for key in ("disturbance.tau_f", "disturbance.tau_ext")
@@ -326,6 +348,9 @@ class Analysis:
             out.append(f"  w = {w:g} rad/s: |e/tau_ext| = {abs(g['tau_ext']):.5g} rad/(N m) "
                        f"({np.degrees(np.angle(g['tau_ext'])):.4g} deg), |e/tau_f| = {abs(g['tau_f']):.5g} rad/(N m) "
                        f"({np.degrees(np.angle(g['tau_f'])):.4g} deg)")
+        for w in self.gains:
+            out.append(f"  w = {w:g} rad/s with the motor tracking th_d exactly (the DOB's nominal assumption): "
+                       f"|e/tau_ext| = {abs(ideal_motor_gain(self.scenario, w)):.5g} rad/(N m)")
         out.append(f"predicted steady-state amplitude of e (no ISMC): {self.predicted_amplitude:.5g} rad")
         return out
 
