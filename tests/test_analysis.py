@@ -188,8 +188,9 @@ def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
     # the DOB's nominal design (T-eq. 20); with the paper's soft motor loop it is far from it.
     s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml")
     ideal = abs(A.ideal_motor_gain(s, 5.0))
-    stiff = s.with_values({"controller.idapbc.law": "matched", "controller.idapbc.Kp": 1e5, "controller.idapbc.r4": 515.0})
-    assert A.analyze(stiff).stable
+    stiff = s.with_values({"controller.idapbc.law": "matched", "controller.idapbc.Kp": 1e4})
+    a = A.analyze(stiff)
+    assert a.stable and a.discrete_stable
     assert abs(A.gain(A.linearize(stiff), "tau_ext", "e", 5.0)) == pytest.approx(ideal, rel=0.03)
     paper = abs(A.gain(A.linearize(s), "tau_ext", "e", 5.0))
     assert paper > 5 * ideal
