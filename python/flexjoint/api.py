@@ -6,7 +6,7 @@ from pathlib import Path
 
 from . import _core
 from .result import SimulationResult
-from .scenario import Scenario, ScenarioError, load_scenario
+from .scenario import MAX_LOG_SAMPLES, Scenario, ScenarioError, load_scenario
 
 
 def _as_scenario(scenario: Scenario | str | Path) -> Scenario:
@@ -15,6 +15,15 @@ def _as_scenario(scenario: Scenario | str | Path) -> Scenario:
     if isinstance(scenario, (str, Path)):
         return load_scenario(scenario)
     raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
+
+
+def _check_log_size(scenario: Scenario, log: bool) -> None:
+    rows = -(-scenario.steps // scenario.get("sim.decimate"))
+    if log and rows > MAX_LOG_SAMPLES:
+        raise ScenarioError(
+            f"sim.decimate = {scenario.get('sim.decimate')}: the log would hold {rows:.3g} samples; allowed at most "
+            f"{MAX_LOG_SAMPLES:.0e}: raise sim.decimate to at least {-(-scenario.steps // MAX_LOG_SAMPLES)}, "
+            "or run with log=False")
 
 
 def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationResult:
@@ -32,6 +41,7 @@ def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationRes
         A diverged run returns normally with ``result.diverged`` set; call ``.check()`` to raise.
     """
     scenario = _as_scenario(scenario)
+    _check_log_size(scenario, log)
     if scenario.get("sim.backend") != "builtin":  # a plant backend, docs/backends.md
         from .backends import simulate_with_backend
 

@@ -18,8 +18,13 @@ from typing import Any, Callable
 #: Plant presets. ``paper``: Table 2 of the paper (units as in erratum E7).
 PRESETS = {"paper": {"M": 0.441, "mgl": 41.16, "K": 100.0, "D": 1.232, "B": 0.55}}
 
-#: Largest trajectory log accepted, in samples (13 float64 columns each): about 5 GiB.
-MAX_LOG_SAMPLES = 50_000_000
+#: Switching functions of the ISMC: the paper's sign, a boundary layer, super-twisting.
+SWITCHING = ("sign", "sat", "super_twisting")
+
+#: Largest trajectory log accepted, in samples (13 float64 columns each): about 2 GiB.
+MAX_LOG_SAMPLES = 20_000_000
+#: Most control periods one run may have (an hour at Ts = 1e-5 s fits).
+MAX_STEPS = 1_000_000_000
 
 
 class ScenarioError(ValueError):
@@ -97,6 +102,26 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "tau_f": Field("signal", 0.0, doc="matched motor-side torque [N m]; a number is a constant"),
         "tau_ext": Field("signal", 0.0, doc="mismatched link-side torque [N m]; a number is a constant"),
     },
+    "mismatch": {
+        k: _number(1.0, _positive, "finite numbers > 0", f"physical {k} = plant.{k} x this factor; the model keeps plant.{k}")
+        for k in ("M", "mgl", "K", "D", "B")
+    },
+    "sensor": {
+        **{f"noise_{k}": _number(0.0, _non_negative, "finite numbers >= 0", f"std of Gaussian noise on {k} [{u}]")
+           for k, u in (("q", "rad"), ("dq", "rad/s"), ("th", "rad"), ("dth", "rad/s"))},
+        "counts_per_rev": Field("int", 0, lambda v: 0 <= v <= 2**31, "integers 0 ..= 2^31",
+                                "encoder counts per revolution on q and th (0: exact angles)"),
+        "delay": Field("int", 0, lambda v: 0 <= v <= 64, "integers 0 ..= 64", "measurement delay [control periods]"),
+        "seed": Field("int", 0, lambda v: 0 <= v < 2**63, "integers 0 ..= 2^63 - 1", "seed of the noise generator"),
+    },
+    "friction": {
+        "viscous": _number(0.0, _non_negative, "finite numbers >= 0", "viscous motor friction b_v [N m s/rad]"),
+        "coulomb": _number(0.0, _non_negative, "finite numbers >= 0", "Coulomb motor friction F_c [N m]"),
+        "speed": _number(0.01, _positive, "finite numbers > 0", "smoothing speed v_s of tanh [rad/s]"),
+    },
+    "actuator": {
+        "tau_max": _number(None, _positive, "finite numbers > 0", "motor torque limit [N m] (default: none)"),
+    },
     "controller": {
         "B0": _number(0.11, _positive, "finite numbers > 0", "desired motor inertia [kg m^2] (eq. 2)"),
         "gravity_ff": Field("bool", False, doc="add g(q_d)/K to the motor reference"),
@@ -124,8 +149,10 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "controller.ismc": {
         "enabled": Field("bool", True),
         "d_max": _number(110.0, _non_negative, "finite numbers >= 0", "switching gain [N m] (eq. 34)"),
-        "switching": Field("str", "sign", lambda v: v in ("sign", "sat"), "sign, sat", "switching function"),
+        "switching": Field("str", "sign", lambda v: v in SWITCHING, ", ".join(SWITCHING), "switching function"),
         "phi": _number(1.0, _positive, "finite numbers > 0", "boundary-layer width (sat)"),
+        "k1": _number(1.65, _non_negative, "finite numbers >= 0", "super-twisting gain k1 (T-eq. 45)"),
+        "k2": _number(110.0, _non_negative, "finite numbers >= 0", "super-twisting gain k2 [N m/s] (T-eq. 45)"),
     },
 }
 
@@ -244,8 +271,8 @@ def _check_consistency(s: dict) -> None:
     steps = round(sim["T"] / sim["Ts"])
     if sim["Ts"] > sim["T"]:
         raise ScenarioError(f"sim.Ts = {sim['Ts']!r}: allowed values are <= sim.T = {sim['T']!r}")
-    if steps > 10 * MAX_LOG_SAMPLES:
-        raise ScenarioError(f"sim.T / sim.Ts = {steps:.3g} periods: allowed at most {10 * MAX_LOG_SAMPLES:.0e}")
+    if steps > MAX_STEPS:
+        raise ScenarioError(f"sim.T / sim.Ts = {steps:.3g} periods: allowed at most {MAX_STEPS:.0e}")
     if s["controller.dob"]["enabled"] and not s["model"]["D"] > 0:
         raise ScenarioError("model.D = 0 with controller.dob.enabled: allowed values are > 0 (G_n^-1 is improper for D = 0)")
 
@@ -314,8 +341,15 @@ class Scenario:
         s = self.data
         c, law = s["controller"], s["controller.idapbc"]["law"]
         dob, ismc = s["controller.dob"], s["controller.ismc"]
+        sensor, friction = s["sensor"], s["friction"]
+        noise = [sensor[f"noise_{k}"] for k in ("q", "dq", "th", "dth")]
+        ideal_sensor = not any(noise) and sensor["counts_per_rev"] == 0 and sensor["delay"] == 0
         return {
-            "plant": {k: s["plant"][k] for k in _PLANT_KEYS},
+            "plant": {k: s["plant"][k] * s["mismatch"][k] for k in _PLANT_KEYS},
+            "sensor": None if ideal_sensor else {
+                "noise_std": noise, "counts_per_rev": sensor["counts_per_rev"], "delay": sensor["delay"],
+                "seed": sensor["seed"]},
+            "friction": dict(friction) if friction["viscous"] or friction["coulomb"] else None,
             "model": dict(s["model"]),
             "sim": {
                 "Ts": s["sim"]["Ts"], "substeps": s["sim"]["substeps"], "steps": self.steps,
@@ -329,8 +363,9 @@ class Scenario:
                         if dob["enabled"] else None),
                 "law": law,
                 "gains": {k: s["controller.idapbc"][k] for k in LAW_KEYS[law]},
-                "ismc": ({"d_max": ismc["d_max"], "switching": ismc["switching"], "phi": ismc["phi"]}
+                "ismc": ({k: ismc[k] for k in ("d_max", "switching", "phi", "k1", "k2")}
                          if ismc["enabled"] else None),
+                "tau_max": s["actuator"]["tau_max"],
             },
             "reference": s["reference"]["q_d"],
             "tau_f": s["disturbance"]["tau_f"],

@@ -1,0 +1,27 @@
+"""Print the chattering trade-off table: sign, sat and super-twisting switching at Ts = 1e-3 s
+and 1e-4 s, for the proposed controller with both of the paper's disturbances.
+
+Columns: total variation of tau_m per second, RMS of tau_m above 50 Hz, RMS link error, max |sigma|.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..chattering import markdown, paper_base, tradeoff
+from ..scenario import load_scenario
+
+
+def add_arguments(parser):
+    parser.add_argument("scenario", nargs="?", default=None,
+                        help="scenario TOML (default: scenarios/paper/proposed_both.toml)")
+    parser.add_argument("--out", default=None, help="also write the table to this markdown file")
+
+
+def run(args) -> int:
+    base = load_scenario(args.scenario) if args.scenario else paper_base()
+    table = markdown(tradeoff(base))
+    print(table)
+    if args.out:
+        Path(args.out).write_text(table + "\n")
+    return 0
