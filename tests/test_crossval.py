@@ -31,7 +31,7 @@ class ScipyPlant:
     """Eq. 1 integrated by solve_ivp (DOP853, rtol 1e-10, atol 1e-12) over each period."""
 
     def __init__(self, scenario):
-        p = scenario.data["plant"]
+        p = scenario.to_core()["plant"]  # the physical plant
         self.m, self.mgl, self.k, self.d, self.b = p["M"], p["mgl"], p["K"], p["D"], p["B"]
         self.ts = scenario.get("sim.Ts")
         self.tau_f = _signal(scenario.get("disturbance.tau_f"))

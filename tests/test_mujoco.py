@@ -78,3 +78,31 @@ def test_mujoco_backend_honours_decimate_and_substeps():
     assert MujocoPlant(s).model.opt.timestep == pytest.approx(s.get("sim.Ts") / 4)
     core = flexjoint.simulate(s.with_values({"sim.backend": "builtin"}))
     assert np.abs(r["q"] - core["q"]).max() < 1e-6
+
+
+def _needs(*tables):
+    from flexjoint.scenario import SCHEMA
+
+    missing = [t for t in tables if t not in SCHEMA]
+    if missing:
+        pytest.skip(f"no {', '.join(missing)} table in this scenario schema")
+
+
+def test_mujoco_backend_follows_mismatch_and_viscous_friction():
+    _needs("mismatch", "friction")
+    s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values(
+        {"mismatch.K": 1.2, "mismatch.B": 0.9, "friction.viscous": 0.5, "sim.T": 2.0})
+    core = flexjoint.simulate(s).check()
+    mj = flexjoint.simulate(s.with_values({"sim.backend": "mujoco"})).check()
+    assert np.abs(mj["q"] - core["q"]).max() < 1e-6
+    nominal = flexjoint.simulate(flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": 2.0}))
+    assert np.abs(nominal["q"] - core["q"]).max() > 1e-4  # the mismatch and friction do act
+
+
+def test_mujoco_backend_refuses_what_it_does_not_model():
+    _needs("sensor", "friction")
+    s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.backend": "mujoco", "sim.T": 0.1})
+    with pytest.raises(flexjoint.ScenarioError, match="sensor"):
+        flexjoint.simulate(s.with_values({"sensor.noise_q": 1e-4}))
+    with pytest.raises(flexjoint.ScenarioError, match="friction.coulomb"):
+        flexjoint.simulate(s.with_values({"friction.coulomb": 1.0}))

@@ -3,7 +3,7 @@
 The closed loop of a scenario (plant eq. 1, DOB filters T-eqs. 9-9b, link PD T-eq. 6, gravity
 feed-forward T-eq. 8, IDA-PBC law eq. 27 or T-eq. 15, inertia reduction eq. 2; the ISMC off)
 is linear except for gravity, so its linearisation at the operating point q* (the steady part
-of q_d) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 19). Signals are deviations from
+of q_d) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 30). Signals are deviations from
 the equilibrium the DOB settles to. ``docs/theory.md``, section "Linear analysis", derives it.
 
 Two forms:
@@ -25,7 +25,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 
 INPUTS = ["q_d", "tau_f", "tau_ext"]
 OUTPUTS = ["e", "th_d", "tau_m"]
@@ -104,9 +104,29 @@ class _Loop:
         return v
 
 
+def physical_plant(scenario: Scenario) -> dict:
+    """The plant the run integrates (M, mgl, K, D, B): ``plant`` with any ``mismatch`` factors applied."""
+    return dict(scenario.to_core()["plant"])
+
+
+def _check_linear_scope(scenario: Scenario) -> dict:
+    """The motor friction slope at th' = 0; refuses what the linear model cannot represent."""
+    core = scenario.to_core()
+    sensor = core.get("sensor")
+    if sensor and sensor.get("delay", 0):
+        raise ScenarioError(f"sensor.delay = {sensor['delay']}: the linear analysis models an undelayed sensor; "
+                            "allowed values are 0")
+    friction = core.get("friction") or {}
+    # T-eq. 43 linearised at th' = 0: -(b_v + F_c / v_s) th'.
+    slope = friction.get("viscous", 0.0) + (friction.get("coulomb", 0.0) / friction["speed"]
+                                            if friction.get("coulomb", 0.0) else 0.0)
+    return {"friction_slope": slope}
+
+
 def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     data = scenario.data
-    p, mdl = data["plant"], data["model"]
+    scope = _check_linear_scope(scenario)
+    p, mdl = physical_plant(scenario), data["model"]
     c = data["controller"]
     link, dob, ida = data["controller.link"], data["controller.dob"], data["controller.idapbc"]
     b0, ts = c["B0"], data["sim"]["Ts"]
@@ -164,12 +184,12 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     ratio = mdl["B"] / b0
     tau_m = ratio * u0 + (1 - ratio) * tau_hat
 
-    # Plant eq. 1 linearised at q*: gravity stiffness mgl cos q* (T-eq. 19).
+    # Plant eq. 1 linearised at q*: gravity stiffness mgl cos q* (T-eq. 30).
     kg = p["mgl"] * math.cos(q_star)
     ap = np.array([[0, 1, 0, 0],
                    [-(p["K"] + kg) / p["M"], -p["D"] / p["M"], p["K"] / p["M"], p["D"] / p["M"]],
                    [0, 0, 0, 1],
-                   [p["K"] / p["B"], p["D"] / p["B"], -p["K"] / p["B"], -p["D"] / p["B"]]])
+                   [p["K"] / p["B"], p["D"] / p["B"], -p["K"] / p["B"], -(p["D"] + scope["friction_slope"]) / p["B"]]])
     bp = np.array([[0, 0, 0], [0, 0, 1 / p["M"]], [0, 0, 0], [1 / p["B"], 1 / p["B"], 0]])  # tau_m, tau_f, tau_ext
     if discrete:
         ap, bp = _zoh(ap, bp, ts)
@@ -194,7 +214,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
 
 
 def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
-    """The closed loop linearised at q_d, ISMC off (T-eq. 19).
+    """The closed loop linearised at q_d, ISMC off (T-eq. 30).
 
     Parameters
     ----------
@@ -239,14 +259,14 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
     """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free.
 
     Held: the motor law against the spring alone; for the paper's gains |K_p'|/(K + |K_f| + |K_p'|)
-    = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 19). The DOB's
-    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 20).
+    = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 30). The DOB's
+    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 31).
     """
     rows, outs, states, extra, nx = _build(scenario, False, True)
     bal = outs["motor_balance"]
     held = -bal[nx + 3] / bal[2]
     # Link free: solve the static plant rows (q' = th' = 0) for q, th per unit th_d_in.
-    p = scenario.data["plant"]
+    p = physical_plant(scenario)
     kg = p["mgl"] * math.cos(operating_point(scenario))
     # link: K (th - q) = kg q ; motor: bal_q q + bal_th th + bal_in = 0
     a = np.array([[-(p["K"] + kg), p["K"]], [bal[0], bal[2]]])
@@ -257,13 +277,13 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
 def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
     """e/tau_ext at ``omega`` if the motor tracked its reference exactly (th = th_d).
 
-    The DOB's design assumption (T-eq. 20): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
+    The DOB's design assumption (T-eq. 31): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
     driven by th = u_b, with u_b (1 - Q) = th_c - Q G_n^-1 q and th_c = -(k_p + k_d s) q
     (deviations), so e/tau_ext = P_d/(1 + G C), C = (k_p + k_d s + Q G_n^-1)/(1 - Q),
     P_d = 1/(M s^2 + D s + K + mgl cos q*). Without the DOB, C = k_p + k_d s.
     """
     data = scenario.data
-    p, mdl, link, dob = data["plant"], data["model"], data["controller.link"], data["controller.dob"]
+    p, mdl, link, dob = physical_plant(scenario), data["model"], data["controller.link"], data["controller.dob"]
     sv = 1j * omega
     kg = p["mgl"] * math.cos(operating_point(scenario))
     den = p["M"] * sv**2 + p["D"] * sv + p["K"] + kg

@@ -8,6 +8,7 @@ The model (:func:`model_xml`):
   the axis, with mass m = mgl/(g l) and inertia about the axis m l^2 + I_c = M, so gravity gives
   -mgl sin q (q = 0 hanging down, as g(q) = mgl sin q in eq. 1); l = M g/(2 mgl) puts half of M
   in the point mass;
+- viscous motor friction b_v, if the scenario has it, as the motor hinge's damping;
 - the joint spring-damper as a fixed tendon of length th - q with stiffness K, damping D and
   rest length 0, so its force K (th - q) + D (th' - q') is the joint torque tau of eq. 1.
 
@@ -22,6 +23,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from ..scenario import ScenarioError
 
 #: Gravity used in the model [m/s^2]; only the product mgl matters.
 GRAVITY = 9.81
@@ -43,7 +46,7 @@ def _signal(terms):
     return value
 
 
-def model_xml(plant: dict, timestep: float) -> str:
+def model_xml(plant: dict, timestep: float, motor_damping: float = 0.0) -> str:
     """MJCF of the flexible joint for plant parameters ``plant`` (M, mgl, K, D, B).
 
     Parameters
@@ -52,6 +55,8 @@ def model_xml(plant: dict, timestep: float) -> str:
         The scenario's ``plant`` table.
     timestep : float
         MuJoCo step h [s].
+    motor_damping : float
+        Viscous motor friction b_v [N m s/rad] (T-eq. 43), as the motor hinge's damping.
     """
     m_link, mgl, k, d, b = plant["M"], plant["mgl"], plant["K"], plant["D"], plant["B"]
     if mgl > 0:
@@ -67,7 +72,7 @@ def model_xml(plant: dict, timestep: float) -> str:
   </option>
   <worldbody>
     <body name="rotor">
-      <joint name="motor" type="hinge" axis="0 1 0"/>
+      <joint name="motor" type="hinge" axis="0 1 0" damping="{motor_damping!r}"/>
       <inertial pos="0 0 0" mass="1" diaginertia="{b!r} {b!r} {b!r}"/>
     </body>
     <body name="link">
@@ -94,12 +99,15 @@ class MujocoPlant:
     Parameters
     ----------
     scenario : Scenario
-        Uses ``plant``, ``disturbance``, ``sim.Ts`` and ``sim.substeps``.
+        Uses the physical plant (``plant`` with any ``mismatch`` factors), ``disturbance``,
+        ``sim.Ts``, ``sim.substeps`` and viscous ``friction``.
 
     Raises
     ------
     ImportError
         If the ``mujoco`` package is missing (install the ``mujoco`` extra).
+    ScenarioError
+        For what the model does not represent: a non-ideal ``sensor``, Coulomb ``friction``.
     """
 
     def __init__(self, scenario):
@@ -111,7 +119,15 @@ class MujocoPlant:
         self.ts = scenario.get("sim.Ts")
         self.substeps = scenario.get("sim.substeps")
         self.h = self.ts / self.substeps
-        self.xml = model_xml(scenario.data["plant"], self.h)
+        core = scenario.to_core()
+        if core.get("sensor"):
+            raise ScenarioError("sensor: the mujoco backend measures the state exactly; set every sensor key to its "
+                                "default (no noise, counts_per_rev = 0, delay = 0) or use sim.backend = \"builtin\"")
+        friction = core.get("friction") or {}
+        if friction.get("coulomb", 0.0):
+            raise ScenarioError(f"friction.coulomb = {friction['coulomb']!r}: the mujoco backend models viscous motor "
+                                "friction only; allowed values are 0")
+        self.xml = model_xml(core["plant"], self.h, motor_damping=friction.get("viscous", 0.0))
         self.model = mujoco.MjModel.from_xml_string(self.xml)
         self.data = mujoco.MjData(self.model)
         self._motor = self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "motor")]
