@@ -5,11 +5,12 @@ mode control around it — a Rust engine behind a Python API and the ``flexjoint
 """
 
 from .api import Controller, simulate
+from .batch import BatchResult, simulate_batch
 from .result import SimulationDiverged, SimulationResult
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 
 __all__ = [
-    "Controller", "Scenario", "ScenarioError", "SimulationDiverged", "SimulationResult",
-    "load_scenario", "scenario_from_dict", "simulate",
+    "BatchResult", "Controller", "Scenario", "ScenarioError", "SimulationDiverged", "SimulationResult",
+    "load_scenario", "scenario_from_dict", "simulate", "simulate_batch",
 ]
 __version__ = "0.1.0"

@@ -26,15 +26,21 @@ def high_frequency_rms(x: np.ndarray, ts: float, cutoff_hz: float = CUTOFF_HZ) -
     """RMS of the content of ``x`` above ``cutoff_hz`` (T-eq. 46).
 
     By Parseval, mean(x^2) = sum_k |X_k|^2 / N^2 over the full spectrum; the one-sided sum over
-    the bins above the cut-off (doubled, except the Nyquist bin) is the mean power there.
+    the bins above the cut-off (doubled, except the Nyquist bin) is the mean power there. A Hann
+    window, with its power normalised out, keeps the large low-frequency torque of a window that
+    holds no whole number of its periods from leaking into the high bins.
     """
     x = np.asarray(x, dtype=float)
     n = len(x)
     if n < 2:
         return 0.0
-    spectrum = np.abs(np.fft.rfft(x - x.mean())) ** 2
+    taper = np.hanning(n)
+    spectrum = np.abs(np.fft.rfft((x - x.mean()) * taper)) ** 2 / np.mean(taper**2)
     freqs = np.fft.rfftfreq(n, ts)
-    weight = np.where((freqs == 0) | ((n % 2 == 0) & (np.arange(len(freqs)) == len(freqs) - 1)), 1.0, 2.0)
+    weight = np.full(len(freqs), 2.0)
+    weight[0] = 1.0
+    if n % 2 == 0:
+        weight[-1] = 1.0
     above = freqs > cutoff_hz
     return float(np.sqrt(np.sum(weight[above] * spectrum[above]) / n**2))
 
@@ -51,6 +57,7 @@ def variants(ts: float, band: float) -> dict[str, dict]:
 def tradeoff(base: Scenario, ts_values=(1e-3, 1e-4)) -> list[dict]:
     """One row per (Ts, switching law) on ``base``; see the module doc for the columns."""
     rows = []
+    name_of_base = base.name
     for ts in ts_values:
         at_ts = base.with_values({"sim.Ts": ts})
         band = 2 * ts * at_ts.get("controller.ismc.d_max") / at_ts.get("controller.B0") ** 2
@@ -59,7 +66,7 @@ def tradeoff(base: Scenario, ts_values=(1e-3, 1e-4)) -> list[dict]:
             mask = window(result)
             m = result.metrics()
             rows.append({
-                "Ts": ts, "switching": name, "diverged": result.diverged,
+                "scenario": name_of_base, "Ts": ts, "switching": name, "diverged": result.diverged,
                 "tv_tau_m": m["tv_tau_m"], "hf_rms_tau_m": high_frequency_rms(result["tau_m"][mask], ts),
                 "rms_e": m["rms_e"], "max_sigma": m["max_sigma"], "band": chattering_band(result),
             })
@@ -67,17 +74,17 @@ def tradeoff(base: Scenario, ts_values=(1e-3, 1e-4)) -> list[dict]:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = [f"| Ts [s] | switching | TV(tau_m) [N m/s] | RMS tau_m above {CUTOFF_HZ:g} Hz [N m] | RMS e [rad] | max abs sigma |",
-             "|---|---|---|---|---|---|"]
+    lines = [f"| scenario | Ts [s] | switching | TV(tau_m) [N m/s] | RMS tau_m above {CUTOFF_HZ:g} Hz [N m] | RMS e [rad] | max abs sigma |",
+             "|---|---|---|---|---|---|---|"]
     for r in rows:
         if r["diverged"]:
-            lines.append(f"| {r['Ts']:g} | {r['switching']} | diverged | | | |")
+            lines.append(f"| {r['scenario']} | {r['Ts']:g} | {r['switching']} | diverged | | | |")
             continue
-        lines.append(f"| {r['Ts']:g} | {r['switching']} | {r['tv_tau_m']:.4g} | {r['hf_rms_tau_m']:.4g} | "
+        lines.append(f"| {r['scenario']} | {r['Ts']:g} | {r['switching']} | {r['tv_tau_m']:.4g} | {r['hf_rms_tau_m']:.4g} | "
                      f"{r['rms_e']:.4g} | {r['max_sigma']:.3g} |")
     return "\n".join(lines)
 
 
-def paper_base() -> Scenario:
-    """The proposed controller with both of the paper's disturbances."""
-    return load_scenario(ROOT / "scenarios" / "paper" / "proposed_both.toml")
+def paper_bases() -> list[Scenario]:
+    """The proposed controller with the matched disturbance alone, and with both."""
+    return [load_scenario(ROOT / "scenarios" / "paper" / f"{name}.toml") for name in ("proposed_matched", "proposed_both")]

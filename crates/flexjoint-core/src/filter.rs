@@ -175,20 +175,50 @@ impl Discrete {
     /// Output `C x + D u` for the current state and input `u` (no state change).
     #[inline(always)]
     pub fn output(&self, state: &FilterState, u: f64) -> f64 {
-        let mut y = self.d * u;
-        for i in 0..self.n {
-            y += self.c[i] * state.x[i];
+        match self.n {
+            0 => self.output_n::<0>(state, u),
+            1 => self.output_n::<1>(state, u),
+            2 => self.output_n::<2>(state, u),
+            3 => self.output_n::<3>(state, u),
+            4 => self.output_n::<4>(state, u),
+            5 => self.output_n::<5>(state, u),
+            6 => self.output_n::<6>(state, u),
+            _ => self.output_n::<MAX_ORDER>(state, u),
         }
-        y
     }
 
     /// Advances the state by one period with input `u`: `x <- Ad x + Bd u`.
     #[inline(always)]
     pub fn advance(&self, state: &mut FilterState, u: f64) {
+        match self.n {
+            0 => self.advance_n::<0>(state, u),
+            1 => self.advance_n::<1>(state, u),
+            2 => self.advance_n::<2>(state, u),
+            3 => self.advance_n::<3>(state, u),
+            4 => self.advance_n::<4>(state, u),
+            5 => self.advance_n::<5>(state, u),
+            6 => self.advance_n::<6>(state, u),
+            _ => self.advance_n::<MAX_ORDER>(state, u),
+        }
+    }
+
+    // The order as a constant, so the loops unroll; the operations and their order are those
+    // of the loops over `self.n`.
+    #[inline(always)]
+    fn output_n<const N: usize>(&self, state: &FilterState, u: f64) -> f64 {
+        let mut y = self.d * u;
+        for i in 0..N {
+            y += self.c[i] * state.x[i];
+        }
+        y
+    }
+
+    #[inline(always)]
+    fn advance_n<const N: usize>(&self, state: &mut FilterState, u: f64) {
         let mut next = [0.0; MAX_ORDER];
-        for i in 0..self.n {
+        for i in 0..N {
             let mut acc = self.b[i] * u;
-            for j in 0..self.n {
+            for j in 0..N {
                 acc += self.a[i][j] * state.x[j];
             }
             next[i] = acc;

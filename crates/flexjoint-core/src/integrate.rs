@@ -4,10 +4,25 @@
 /// One RK4 step of `x' = f(t, x)` from `(t, x)` over `h`; returns `x(t + h)`.
 #[inline(always)]
 pub fn rk4_step<const N: usize>(f: impl Fn(f64, &[f64; N]) -> [f64; N], t: f64, x: &[f64; N], h: f64) -> [f64; N] {
-    let k1 = f(t, x);
-    let k2 = f(t + 0.5 * h, &axpy(x, 0.5 * h, &k1));
-    let k3 = f(t + 0.5 * h, &axpy(x, 0.5 * h, &k2));
-    let k4 = f(t + h, &axpy(x, h, &k3));
+    let times = stage_times(t, h);
+    rk4_step_staged(|stage, xx| f(times[stage], xx), x, h)
+}
+
+/// The three distinct stage times of an RK4 step from `t`: t, t + h/2, t + h.
+#[inline(always)]
+pub fn stage_times(t: f64, h: f64) -> [f64; 3] {
+    [t, t + 0.5 * h, t + h]
+}
+
+/// [`rk4_step`] with the time argument of `f` replaced by the stage index: 0 for t, 1 for
+/// t + h/2 (stages 2 and 3), 2 for t + h ([`stage_times`]). For right-hand sides whose
+/// time-dependent inputs are evaluated once per distinct stage time; the same arithmetic.
+#[inline(always)]
+pub fn rk4_step_staged<const N: usize>(f: impl Fn(usize, &[f64; N]) -> [f64; N], x: &[f64; N], h: f64) -> [f64; N] {
+    let k1 = f(0, x);
+    let k2 = f(1, &axpy(x, 0.5 * h, &k1));
+    let k3 = f(1, &axpy(x, 0.5 * h, &k2));
+    let k4 = f(2, &axpy(x, h, &k3));
     let mut out = *x;
     for i in 0..N {
         out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);

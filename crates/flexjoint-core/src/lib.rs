@@ -10,6 +10,8 @@
 //! Equation numbers refer to the paper unless prefixed `T` (`docs/theory.md`).
 #![cfg_attr(not(feature = "std"), no_std)]
 
+#[cfg(feature = "std")]
+pub mod batch;
 pub mod control;
 pub mod error;
 pub mod filter;

@@ -7,7 +7,7 @@
 
 use crate::control::{ControlOutput, Controller};
 use crate::error::{positive, ConfigError};
-use crate::integrate::rk4_step;
+use crate::integrate::{rk4_step_staged, stage_times};
 use crate::plant::{PlantParams, State};
 use crate::signal::Signal;
 
@@ -113,12 +113,11 @@ pub fn run<R: Recorder>(
         recorder.record(&Sample { k, t, x: &x, out: &out });
         for j in 0..config.substeps {
             let t_j = t + j as f64 * h;
-            x = rk4_step(
-                |tt, xx| plant.derivative(xx, out.tau_m, disturbances.tau_f.value(tt), disturbances.tau_ext.value(tt)),
-                t_j,
-                &x,
-                h,
-            );
+            // Each disturbance once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
+            let times = stage_times(t_j, h);
+            let tau_f = times.map(|tt| disturbances.tau_f.value(tt));
+            let tau_ext = times.map(|tt| disturbances.tau_ext.value(tt));
+            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, tau_f[stage], tau_ext[stage]), &x, h);
         }
         if let Some(i) = (0..4).find(|&i| !(x[i].abs() <= config.max_abs)) {
             let t_next = (k + 1) as f64 * config.ts;
@@ -155,7 +154,7 @@ impl TrajectoryLog {
 impl Recorder for TrajectoryLog {
     #[inline(always)]
     fn record(&mut self, s: &Sample) {
-        if s.k % self.decimate != 0 {
+        if self.decimate != 1 && s.k % self.decimate != 0 {
             return;
         }
         let o = s.out;

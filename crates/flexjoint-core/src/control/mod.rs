@@ -124,7 +124,7 @@ impl Controller {
 
     /// One control period at time `t` for measurement `x`; returns tau_m and every internal
     /// signal. Allocation-free.
-    #[inline]
+    #[inline(always)]
     pub fn step(&mut self, t: f64, x: &Measurement) -> ControlOutput {
         let [q, dq, th, dth] = *x;
         let q_d = self.reference.value(t);

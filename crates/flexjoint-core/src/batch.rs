@@ -1,0 +1,562 @@
+//! Batches of independent runs: parameter sweeps, Monte Carlo studies, lists of scenarios.
+//!
+//! A batch is a [`RunSource`] (run `i` -> its [`RunSpec`]) and one [`RunRow`] of metrics per run.
+//! Runs are built on demand from the source, so the memory a batch needs per run is its row and
+//! whatever the source keeps (for overrides: one value per overridden parameter).
+//!
+//! Runs are stepped in lock-step blocks of up to [`LANES`] runs that share their time grid (Ts,
+//! substeps, horizon) and the time structure of their disturbances (kind, omega, phase and t0 of
+//! every term; amplitudes may differ). Within a block the sine of each disturbance term is
+//! evaluated once per RK4 stage time and shared by every run of the block. Every run performs
+//! exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`] recorder, in
+//! the same order, so a row is bit-identical to the single run's metrics, whatever the block it
+//! landed in and whatever the number of threads (blocks are fixed by run index, not by thread).
+//!
+//! With the `parallel` feature, [`run_batch`] spreads the blocks over a rayon thread pool.
+
+extern crate alloc;
+
+use alloc::vec::Vec;
+use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use crate::control::{ControlOutput, Controller, ControllerConfig, MotorLaw, Switching};
+use crate::error::ConfigError;
+use crate::integrate::{rk4_step_staged, stage_times};
+use crate::math::sin;
+use crate::metrics::{Metrics, MetricsSummary};
+use crate::plant::{PlantParams, Prefix, State};
+use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
+use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
+
+/// Runs stepped together in one block.
+pub const LANES: usize = 8;
+
+/// How often (in control periods) a block looks at the cancel flag.
+const CANCEL_CHECK: usize = 1024;
+
+/// Everything one run needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunSpec {
+    /// The physical plant.
+    pub plant: PlantParams,
+    /// The controller (its `model` is the controller's nominal plant).
+    pub controller: ControllerConfig,
+    /// Time grid, initial state and divergence limit.
+    pub sim: SimConfig,
+    /// tau_f(t), tau_ext(t).
+    pub disturbances: Disturbances,
+    /// Start of the metrics window [s].
+    pub window_start: f64,
+}
+
+impl RunSpec {
+    /// Checks every part (the same checks the single run makes) and builds the controller.
+    pub fn build(&self) -> Result<(PlantParams, Controller, SimConfig), ConfigError> {
+        let plant = self.plant.validated(Prefix::Plant)?;
+        let sim = self.sim.validated()?;
+        crate::error::non_negative("sim.metrics_from", self.window_start)?;
+        let controller = Controller::new(&self.controller)?;
+        Ok((plant, controller, sim))
+    }
+}
+
+/// Where batch runs come from: run `index` -> its spec. Must be deterministic.
+pub trait RunSource: Sync {
+    /// Number of runs.
+    fn len(&self) -> usize;
+    /// The spec of run `index` (0 <= index < len).
+    fn spec(&self, index: usize) -> Result<RunSpec, ConfigError>;
+    /// True when the batch has no runs.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl RunSource for [RunSpec] {
+    fn len(&self) -> usize {
+        <[RunSpec]>::len(self)
+    }
+    fn spec(&self, index: usize) -> Result<RunSpec, ConfigError> {
+        Ok(self[index])
+    }
+}
+
+impl RunSource for Vec<RunSpec> {
+    fn len(&self) -> usize {
+        self.as_slice().len()
+    }
+    fn spec(&self, index: usize) -> Result<RunSpec, ConfigError> {
+        Ok(self[index])
+    }
+}
+
+/// A scalar parameter of a [`RunSpec`] addressed by its scenario path (e.g. `plant.K`,
+/// `controller.dob.cutoff`, `disturbance.tau_f[0].amplitude`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Param {
+    /// `plant.{M, mgl, K, D, B}` (index 0..5 in that order).
+    Plant(u8),
+    /// `model.{M, mgl, K, D, B}`.
+    Model(u8),
+    /// `controller.B0`.
+    B0,
+    /// `controller.link.kp`.
+    LinkKp,
+    /// `controller.link.kd`.
+    LinkKd,
+    /// `controller.dob.order` (an integer).
+    DobOrder,
+    /// `controller.dob.cutoff`.
+    DobCutoff,
+    /// `controller.idapbc.{Kp_prime, Kd, Kf}` (law `paper`, index 0..3).
+    PaperGain(u8),
+    /// `controller.idapbc.{Kp, r4, r5}` (law `matched`, index 0..3).
+    MatchedGain(u8),
+    /// `controller.ismc.d_max`.
+    DMax,
+    /// `controller.ismc.phi`.
+    Phi,
+    /// `initial.{q, dq, th, dth}`.
+    Initial(u8),
+    /// `sim.max_abs`.
+    MaxAbs,
+    /// `sim.metrics_from`.
+    MetricsFrom,
+    /// A term of a signal: `which` 0 = reference.q_d, 1 = disturbance.tau_f,
+    /// 2 = disturbance.tau_ext; `field` 0..4 = amplitude, omega, phase, t0.
+    Term { which: u8, term: u8, field: u8 },
+}
+
+const PLANT_KEYS: [&str; 5] = ["M", "mgl", "K", "D", "B"];
+const PLANT_PATHS: [&str; 5] = ["plant.M", "plant.mgl", "plant.K", "plant.D", "plant.B"];
+const MODEL_PATHS: [&str; 5] = ["model.M", "model.mgl", "model.K", "model.D", "model.B"];
+const INITIAL_PATHS: [&str; 4] = ["initial.q", "initial.dq", "initial.th", "initial.dth"];
+const SIGNAL_PATHS: [&str; 3] = ["reference.q_d", "disturbance.tau_f", "disturbance.tau_ext"];
+const TERM_FIELDS: [&str; 4] = ["amplitude", "omega", "phase", "t0"];
+
+impl Param {
+    /// Parses a scenario path; `None` if it names no parameter that can vary within a batch
+    /// (the time grid `sim.Ts`, `sim.T`, `sim.substeps` is shared by the runs of a batch).
+    pub fn parse(path: &str) -> Option<Param> {
+        let index = |keys: &[&str], key: &str| keys.iter().position(|k| *k == key).map(|i| i as u8);
+        if let Some(key) = path.strip_prefix("plant.") {
+            return index(&PLANT_KEYS, key).map(Param::Plant);
+        }
+        if let Some(key) = path.strip_prefix("model.") {
+            return index(&PLANT_KEYS, key).map(Param::Model);
+        }
+        if let Some(key) = path.strip_prefix("initial.") {
+            return index(&["q", "dq", "th", "dth"], key).map(Param::Initial);
+        }
+        if let Some(key) = path.strip_prefix("controller.idapbc.") {
+            return index(&["Kp_prime", "Kd", "Kf"], key)
+                .map(Param::PaperGain)
+                .or_else(|| index(&["Kp", "r4", "r5"], key).map(Param::MatchedGain));
+        }
+        match path {
+            "controller.B0" => return Some(Param::B0),
+            "controller.link.kp" => return Some(Param::LinkKp),
+            "controller.link.kd" => return Some(Param::LinkKd),
+            "controller.dob.order" => return Some(Param::DobOrder),
+            "controller.dob.cutoff" => return Some(Param::DobCutoff),
+            "controller.ismc.d_max" => return Some(Param::DMax),
+            "controller.ismc.phi" => return Some(Param::Phi),
+            "sim.max_abs" => return Some(Param::MaxAbs),
+            "sim.metrics_from" => return Some(Param::MetricsFrom),
+            _ => {}
+        }
+        // reference.q_d[i].field, disturbance.tau_f[i].field, or without [i] for term 0.
+        for (which, prefix) in SIGNAL_PATHS.iter().enumerate() {
+            let Some(rest) = path.strip_prefix(prefix) else { continue };
+            let (term, field) = if let Some(rest) = rest.strip_prefix('[') {
+                let (number, field) = rest.split_once("].")?;
+                (number.parse::<u8>().ok()?, field)
+            } else {
+                (0, rest.strip_prefix('.')?)
+            };
+            if term as usize >= MAX_TERMS {
+                return None;
+            }
+            let field = index(&TERM_FIELDS, field)?;
+            return Some(Param::Term { which: which as u8, term, field });
+        }
+        None
+    }
+
+    /// The scenario path of this parameter (term paths with their index).
+    pub fn path(&self) -> &'static str {
+        match *self {
+            Param::Plant(i) => PLANT_PATHS[i as usize],
+            Param::Model(i) => MODEL_PATHS[i as usize],
+            Param::B0 => "controller.B0",
+            Param::LinkKp => "controller.link.kp",
+            Param::LinkKd => "controller.link.kd",
+            Param::DobOrder => "controller.dob.order",
+            Param::DobCutoff => "controller.dob.cutoff",
+            Param::PaperGain(i) => ["controller.idapbc.Kp_prime", "controller.idapbc.Kd", "controller.idapbc.Kf"][i as usize],
+            Param::MatchedGain(i) => ["controller.idapbc.Kp", "controller.idapbc.r4", "controller.idapbc.r5"][i as usize],
+            Param::DMax => "controller.ismc.d_max",
+            Param::Phi => "controller.ismc.phi",
+            Param::Initial(i) => INITIAL_PATHS[i as usize],
+            Param::MaxAbs => "sim.max_abs",
+            Param::MetricsFrom => "sim.metrics_from",
+            Param::Term { which, .. } => SIGNAL_PATHS[which as usize],
+        }
+    }
+
+    /// Sets this parameter of `spec` to `value`. Errors when the parameter does not exist in
+    /// this composition (DOB or ISMC off, gain of the other motor law, missing signal term) or
+    /// the value is not representable (a non-integral DOB order); ranges are checked when the
+    /// run is built ([`RunSpec::build`]).
+    pub fn set(&self, spec: &mut RunSpec, value: f64) -> Result<(), ConfigError> {
+        fn plant_field(p: &mut PlantParams, i: u8) -> &mut f64 {
+            match i {
+                0 => &mut p.m,
+                1 => &mut p.mgl,
+                2 => &mut p.k,
+                3 => &mut p.d,
+                _ => &mut p.b,
+            }
+        }
+        let c = &mut spec.controller;
+        match *self {
+            Param::Plant(i) => *plant_field(&mut spec.plant, i) = value,
+            Param::Model(i) => *plant_field(&mut c.model, i) = value,
+            Param::B0 => c.b0 = value,
+            Param::LinkKp => c.link.kp = value,
+            Param::LinkKd => c.link.kd = value,
+            Param::DobOrder | Param::DobCutoff => {
+                let Some(dob) = c.dob.as_mut() else {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: controller.dob.enabled is false" });
+                };
+                if *self == Param::DobCutoff {
+                    dob.cutoff = value;
+                } else if value.fract() == 0.0 && (1.0..=6.0).contains(&value) {
+                    dob.order = value as usize;
+                } else {
+                    return Err(ConfigError { field: self.path(), value, allowed: "integers 1 ..= 6" });
+                }
+            }
+            Param::PaperGain(i) => match &mut c.motor {
+                MotorLaw::Paper { kp_prime, kd, kf } => *[kp_prime, kd, kf][i as usize] = value,
+                MotorLaw::Matched { .. } => {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: not a gain of law 'matched'" })
+                }
+            },
+            Param::MatchedGain(i) => match &mut c.motor {
+                MotorLaw::Matched { kp, r4, r5 } => *[kp, r4, r5][i as usize] = value,
+                MotorLaw::Paper { .. } => {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: not a gain of law 'paper'" })
+                }
+            },
+            Param::DMax | Param::Phi => {
+                let Some(ismc) = c.ismc.as_mut() else {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: controller.ismc.enabled is false" });
+                };
+                if *self == Param::DMax {
+                    ismc.d_max = value;
+                } else if let Switching::Sat { phi } = &mut ismc.switching {
+                    *phi = value;
+                } else {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: controller.ismc.switching is 'sign'" });
+                }
+            }
+            Param::Initial(i) => spec.sim.x0[i as usize] = value,
+            Param::MaxAbs => spec.sim.max_abs = value,
+            Param::MetricsFrom => spec.window_start = value,
+            Param::Term { which, term, field } => {
+                let signal = match which {
+                    0 => &mut c.reference,
+                    1 => &mut spec.disturbances.tau_f,
+                    _ => &mut spec.disturbances.tau_ext,
+                };
+                let mut terms: [Term; MAX_TERMS] = [Term::ZERO; MAX_TERMS];
+                let n = signal.terms().len();
+                if term as usize >= n {
+                    return Err(ConfigError { field: self.path(), value: term as f64, allowed: "indices of existing terms" });
+                }
+                terms[..n].copy_from_slice(signal.terms());
+                let t = &mut terms[term as usize];
+                *[&mut t.amplitude, &mut t.omega, &mut t.phase, &mut t.t0][field as usize] = value;
+                *signal = Signal::new(SIGNAL_PATHS[which as usize], &terms[..n])?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A base spec with some parameters overridden per run: `columns[j][i]` is the value of
+/// `params[j]` in run `i`.
+#[derive(Debug, Clone)]
+pub struct Overrides<'a> {
+    pub base: RunSpec,
+    pub params: &'a [Param],
+    pub columns: &'a [&'a [f64]],
+}
+
+impl RunSource for Overrides<'_> {
+    fn len(&self) -> usize {
+        self.columns.first().map_or(1, |c| c.len())
+    }
+    fn spec(&self, index: usize) -> Result<RunSpec, ConfigError> {
+        let mut spec = self.base;
+        for (param, column) in self.params.iter().zip(self.columns) {
+            param.set(&mut spec, column[index])?;
+        }
+        Ok(spec)
+    }
+}
+
+/// The result of one run of a batch.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RunRow {
+    /// The metrics, as [`Metrics::summary`] gives them for the single run.
+    pub metrics: MetricsSummary,
+    /// Control periods run.
+    pub steps: usize,
+    /// Where and why the run stopped early, if it did.
+    pub divergence: Option<Divergence>,
+    /// False if the batch was cancelled before this run finished (the row is then empty).
+    pub completed: bool,
+}
+
+/// Shared progress and cancellation of a running batch.
+#[derive(Debug, Default)]
+pub struct Control {
+    /// Runs finished so far.
+    pub done: AtomicUsize,
+    /// Set to stop the batch: runs not finished are left with `completed = false`.
+    pub cancel: AtomicBool,
+}
+
+/// The error of a batch: which run and what was wrong with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchError {
+    pub run: usize,
+    pub error: ConfigError,
+}
+
+/// Checks every run of `source` (building each controller once), in index order; returns the
+/// first bad run. The runs themselves are built again when they run.
+pub fn validate(source: &(impl RunSource + ?Sized)) -> Result<(), BatchError> {
+    for run in 0..source.len() {
+        source.spec(run).and_then(|s| s.build()).map_err(|error| BatchError { run, error })?;
+    }
+    Ok(())
+}
+
+/// Runs every run of `source` into `rows` (`rows.len() == source.len()`), on the current
+/// thread (or, with the `parallel` feature, on the rayon pool the call is made in).
+/// Call [`validate`] first: a run whose spec fails to build here is left not completed.
+pub fn run_batch(source: &(impl RunSource + ?Sized), rows: &mut [RunRow], control: &Control) {
+    assert_eq!(rows.len(), source.len(), "one row per run");
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        rows.par_chunks_mut(LANES)
+            .enumerate()
+            .for_each(|(block, chunk)| run_block(source, block * LANES, chunk, control));
+    }
+    #[cfg(not(feature = "parallel"))]
+    for (block, chunk) in rows.chunks_mut(LANES).enumerate() {
+        run_block(source, block * LANES, chunk, control);
+    }
+}
+
+/// [`run_batch`] on a rayon pool of `threads` threads (0: one per core). The rows do not depend
+/// on `threads`.
+#[cfg(feature = "parallel")]
+pub fn run_batch_threads(
+    source: &(impl RunSource + ?Sized),
+    rows: &mut [RunRow],
+    control: &Control,
+    threads: usize,
+) -> Result<(), rayon::ThreadPoolBuildError> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    pool.install(|| run_batch(source, rows, control));
+    Ok(())
+}
+
+/// One run of a block: its parameters, controller, state and accumulators.
+struct Lane {
+    plant: PlantParams,
+    controller: Controller,
+    sim: SimConfig,
+    disturbances: Disturbances,
+    metrics: Metrics,
+    x: State,
+    out: ControlOutput,
+    row: usize,
+    alive: bool,
+    /// Where the run stopped early and after how many periods.
+    stopped: Option<(Divergence, usize)>,
+}
+
+/// What the runs of one lock-step group must share.
+fn same_shape(a: &Lane, b: &Lane) -> bool {
+    let terms_alike = |x: &Signal, y: &Signal| {
+        x.terms().len() == y.terms().len()
+            && x.terms().iter().zip(y.terms()).all(|(p, q)| {
+                p.kind == q.kind
+                    && p.t0.to_bits() == q.t0.to_bits()
+                    && (p.kind != TermKind::Sine
+                        || (p.omega.to_bits() == q.omega.to_bits() && p.phase.to_bits() == q.phase.to_bits()))
+            })
+    };
+    a.sim.ts.to_bits() == b.sim.ts.to_bits()
+        && a.sim.substeps == b.sim.substeps
+        && a.sim.steps == b.sim.steps
+        && terms_alike(&a.disturbances.tau_f, &b.disturbances.tau_f)
+        && terms_alike(&a.disturbances.tau_ext, &b.disturbances.tau_ext)
+}
+
+fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRow], control: &Control) {
+    if control.cancel.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut lanes: Vec<Lane> = Vec::with_capacity(rows.len());
+    for (offset, row) in rows.iter_mut().enumerate() {
+        *row = RunRow::default();
+        let Ok(spec) = source.spec(first + offset) else { continue };
+        let Ok((plant, controller, sim)) = spec.build() else { continue };
+        lanes.push(Lane {
+            plant,
+            controller,
+            sim,
+            disturbances: spec.disturbances,
+            metrics: Metrics::new(spec.window_start, sim.ts),
+            x: sim.x0,
+            out: ControlOutput::default(),
+            row: offset,
+            alive: true,
+            stopped: None,
+        });
+    }
+    // Consecutive runs of the same shape step together.
+    let mut start = 0;
+    while start < lanes.len() {
+        let mut end = start + 1;
+        while end < lanes.len() && same_shape(&lanes[start], &lanes[end]) {
+            end += 1;
+        }
+        let group = &mut lanes[start..end];
+        if run_group(group, control) {
+            for lane in group.iter() {
+                let row = &mut rows[lane.row];
+                row.metrics = lane.metrics.summary();
+                row.completed = true;
+                match lane.stopped {
+                    None => row.steps = lane.sim.steps,
+                    Some((divergence, steps)) => {
+                        row.steps = steps;
+                        row.divergence = Some(divergence);
+                    }
+                }
+            }
+            control.done.fetch_add(group.len(), Ordering::Relaxed);
+        }
+        start = end;
+    }
+}
+
+const SIGNAL_NAMES: [&str; 5] = ["q", "dq", "th", "dth", "tau_m"];
+
+fn stop(lane: &mut Lane, t: f64, signal: usize, value: f64, steps: usize) {
+    lane.alive = false;
+    lane.stopped = Some((Divergence { t, signal: SIGNAL_NAMES[signal], value }, steps));
+}
+
+/// The unit value of one term at `t`, shared by the lanes of a group: for a sine,
+/// sin(omega (t - t0) + phase) (the amplitude is each lane's); 0 before t0 and for other kinds.
+#[inline(always)]
+fn shared_term(term: &Term, t: f64) -> f64 {
+    match term.kind {
+        TermKind::Sine if t >= term.t0 => sin(term.omega * (t - term.t0) + term.phase),
+        _ => 0.0,
+    }
+}
+
+/// Signal value from the shared sines: the arithmetic of `Signal::value`, term by term.
+#[inline(always)]
+fn signal_value(signal: &Signal, shared: &[f64; MAX_TERMS], t: f64) -> f64 {
+    signal
+        .terms()
+        .iter()
+        .zip(shared.iter())
+        .map(|(term, s)| match term.kind {
+            TermKind::Constant => term.amplitude,
+            TermKind::Step if t >= term.t0 => term.amplitude,
+            TermKind::Sine if t >= term.t0 => term.amplitude * *s,
+            _ => 0.0,
+        })
+        .sum()
+}
+
+/// Runs a group of lanes of one shape to the end; false if cancelled.
+fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
+    let sim = lanes[0].sim;
+    let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
+    let tau_f_terms = lanes[0].disturbances.tau_f;
+    let tau_ext_terms = lanes[0].disturbances.tau_ext;
+    let h = ts / substeps as f64;
+    let mut alive = lanes.len();
+    for k in 0..steps {
+        if k % CANCEL_CHECK == 0 && k > 0 && control.cancel.load(Ordering::Relaxed) {
+            return false;
+        }
+        let t = k as f64 * ts;
+        // Controller and recorder (sim::run, first half of a period).
+        for lane in lanes.iter_mut().filter(|l| l.alive) {
+            let out = lane.controller.step(t, &lane.x);
+            if !(out.tau_m.abs() <= lane.sim.max_abs) {
+                stop(lane, t, 4, out.tau_m, k);
+                alive -= 1;
+                continue;
+            }
+            lane.metrics.record(&Sample { k, t, x: &lane.x, out: &out });
+            lane.out = out;
+        }
+        // Plant: RK4 substeps (crate::integrate::rk4_step, same arithmetic), with the sines of
+        // the disturbances at the three stage times shared by the group.
+        for j in 0..substeps {
+            let t_j = t + j as f64 * h;
+            let times = stage_times(t_j, h);
+            let mut f_sin = [[0.0; MAX_TERMS]; 3];
+            let mut e_sin = [[0.0; MAX_TERMS]; 3];
+            for s in 0..3 {
+                for (i, term) in tau_f_terms.terms().iter().enumerate() {
+                    f_sin[s][i] = shared_term(term, times[s]);
+                }
+                for (i, term) in tau_ext_terms.terms().iter().enumerate() {
+                    e_sin[s][i] = shared_term(term, times[s]);
+                }
+            }
+            for lane in lanes.iter_mut().filter(|l| l.alive) {
+                let d = &lane.disturbances;
+                let tau_f = [0, 1, 2].map(|s| signal_value(&d.tau_f, &f_sin[s], times[s]));
+                let tau_ext = [0, 1, 2].map(|s| signal_value(&d.tau_ext, &e_sin[s], times[s]));
+                let (plant, tau_m) = (&lane.plant, lane.out.tau_m);
+                lane.x = rk4_step_staged(|s, xx| plant.derivative(xx, tau_m, tau_f[s], tau_ext[s]), &lane.x, h);
+            }
+        }
+        for lane in lanes.iter_mut().filter(|l| l.alive) {
+            if let Some(i) = (0..4).find(|&i| !(lane.x[i].abs() <= lane.sim.max_abs)) {
+                let t_next = (k + 1) as f64 * ts;
+                let value = lane.x[i];
+                stop(lane, t_next, i, value, k + 1);
+                alive -= 1;
+            }
+        }
+        if alive == 0 {
+            break;
+        }
+    }
+    true
+}
+
+/// Runs one spec alone with any recorder (for the trajectories of chosen runs): the single-run
+/// engine, so its metrics equal the batch row.
+pub fn run_one<R: Recorder>(spec: &RunSpec, recorder: &mut R) -> Result<crate::sim::SimOutcome, ConfigError> {
+    let (plant, mut controller, sim) = spec.build()?;
+    Ok(crate::sim::run(&plant, &mut controller, &sim, &spec.disturbances, recorder))
+}

@@ -1,0 +1,444 @@
+"""Batches of runs: parameter sweeps and Monte Carlo studies on every core, or on a Dask cluster.
+
+``simulate_batch(scenario, {"plant.K": Ks, "controller.dob.cutoff": ws})`` runs one simulation per
+index ``i`` with ``plant.K = Ks[i]`` and ``controller.dob.cutoff = ws[i]`` and everything else as in
+``scenario``. The runs execute in the Rust core on a thread pool with the GIL released; each row
+is bit-identical to ``flexjoint.simulate`` of the same scenario, whatever the number of threads
+or Dask workers. Only the metrics are kept per run (``docs/performance.md``); ask for the
+trajectories of a few runs with ``trajectories=[...]``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from . import _core
+from .result import METRIC_DOCS
+from .scenario import _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, load_scenario, validate
+
+#: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
+METRICS = tuple(METRIC_DOCS)
+
+#: Columns that say how each run ended.
+STATUS = ("steps", "completed", "diverged", "divergence_t", "divergence_value", "divergence_signal")
+
+# Keys that fix the time grid or the composition: shared by all runs of an override batch.
+_GRID_KEYS = {"sim.Ts", "sim.T", "sim.substeps", "sim.decimate", "sim.backend"}
+_SIGNALS = {"reference.q_d": ("reference", "q_d"), "disturbance.tau_f": ("disturbance", "tau_f"),
+            "disturbance.tau_ext": ("disturbance", "tau_ext")}
+_TERM_PATH = re.compile(r"^(reference\.q_d|disturbance\.tau_f|disturbance\.tau_ext)(?:\[(\d+)\])?\.(\w+)$")
+
+
+@dataclass
+class BatchResult:
+    """One row per run: the overridden parameters, the metrics and how each run ended.
+
+    Attributes
+    ----------
+    columns : dict[str, numpy.ndarray]
+        By name: the override paths (their values per run), the metrics of ``METRICS`` and the
+        status columns ``steps``, ``completed`` (False for runs a Ctrl-C stopped before they
+        finished; their metrics are NaN), ``diverged``, ``divergence_t``, ``divergence_value``,
+        ``divergence_signal``. For a list of scenarios, ``scenario`` holds their names.
+    parameters : list[str]
+        The columns that are inputs (override paths, or ``scenario``).
+    trajectories : dict[int, SimulationResult]
+        The decimated trajectories of the runs asked for, by run index.
+    interrupted : bool
+        True if the batch was stopped (Ctrl-C) before every run finished.
+    wall_s : float
+        Wall time of the batch [s].
+    """
+
+    columns: dict
+    parameters: list
+    trajectories: dict = field(default_factory=dict)
+    interrupted: bool = False
+    wall_s: float = float("nan")
+
+    def __len__(self) -> int:
+        return len(self.columns["completed"])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self.columns[name]
+        except KeyError:
+            raise KeyError(f"{name!r}: no such column; columns are {', '.join(self.columns)}") from None
+
+    @property
+    def completed(self) -> np.ndarray:
+        """Boolean mask of the runs that finished (all of them unless interrupted)."""
+        return self.columns["completed"]
+
+    @property
+    def n_completed(self) -> int:
+        return int(np.count_nonzero(self.completed))
+
+    def metrics(self, index: int) -> dict:
+        """The metrics of run ``index`` as ``SimulationResult.metrics()`` gives them."""
+        return {name: float(self.columns[name][index]) for name in METRICS}
+
+    def scenario_steps(self) -> int:
+        """Control periods simulated by the finished runs (for throughput figures)."""
+        return int(self.columns["steps"][self.completed].sum())
+
+    def to_pandas(self):
+        """The table as a ``pandas.DataFrame`` (requires pandas), one row per run."""
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("BatchResult.to_pandas needs pandas: pip install pandas") from None
+        return pd.DataFrame({name: np.asarray(col) for name, col in self.columns.items()})
+
+    def __repr__(self) -> str:
+        state = f", interrupted after {self.n_completed} runs" if self.interrupted else ""
+        return f"BatchResult({len(self)} runs, parameters {self.parameters}{state})"
+
+
+def _as_scenario(scenario) -> Scenario:
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario)
+    raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
+
+
+def _override_field(scenario: Scenario, path: str):
+    """The schema Field of an override path, after checking that this scenario has it."""
+    where = f"overrides[{path!r}]"
+    if path in _GRID_KEYS:
+        raise ScenarioError(f"{where}: the time grid and backend are shared by the runs of an override batch; "
+                            "pass a list of scenarios to vary them")
+    m = _TERM_PATH.match(path)
+    if m:
+        signal, index, key = m.group(1), int(m.group(2) or 0), m.group(3)
+        if key not in ("amplitude", "omega", "phase", "t0"):
+            raise ScenarioError(f"{where}: a signal term's numbers are amplitude, omega, phase, t0")
+        table, name = _SIGNALS[signal]
+        terms = scenario.data[table][name]
+        if index >= len(terms):
+            raise ScenarioError(f"{where}: {signal} has {len(terms)} term(s); term {index} does not exist")
+        return _TERM_KEYS[key]
+    table, _, name = path.rpartition(".")
+    if table not in SCHEMA or name not in SCHEMA[table]:
+        raise ScenarioError(f"{where}: unknown key")
+    spec = SCHEMA[table][name]
+    if spec.kind not in ("float", "int"):
+        raise ScenarioError(f"{where}: {path} is a {spec.kind}, not a number; pass a list of scenarios to vary it")
+    data = scenario.data
+    if table == "controller.dob" and not data["controller.dob"]["enabled"]:
+        raise ScenarioError(f"{where}: controller.dob.enabled is false in this scenario")
+    if table == "controller.ismc" and not data["controller.ismc"]["enabled"]:
+        raise ScenarioError(f"{where}: controller.ismc.enabled is false in this scenario")
+    if path == "controller.ismc.phi" and data["controller.ismc"]["switching"] != "sat":
+        raise ScenarioError(f"{where}: phi is used only with controller.ismc.switching = 'sat'")
+    if table == "controller.idapbc":
+        law = data["controller.idapbc"]["law"]
+        if name not in LAW_KEYS[law]:
+            raise ScenarioError(f"{where}: not a gain of law {law!r}; its gains are {', '.join(LAW_KEYS[law])}")
+    return spec
+
+
+def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[list[str], list[np.ndarray]]:
+    """Validates every value with the scenario schema's checks; returns paths and float arrays."""
+    if not isinstance(overrides, Mapping):
+        raise TypeError(f"overrides: expected a mapping of parameter paths to arrays, got {type(overrides).__name__}")
+    paths, columns, n = [], [], None
+    for path, values in overrides.items():
+        spec = _override_field(scenario, path)
+        where = f"overrides[{path!r}]"
+        array = np.asarray(values)
+        if array.ndim != 1:
+            raise ScenarioError(f"{where}: expected a 1-D array of values (one per run), got shape {array.shape}")
+        if array.dtype.kind not in "iuf":
+            raise ScenarioError(f"{where}: expected numbers, got dtype {array.dtype}")
+        if n is None:
+            n = len(array)
+        elif len(array) != n:
+            raise ScenarioError(f"{where}: {len(array)} values, but {next(iter(overrides))!r} has {n}; "
+                                "every array needs one value per run")
+        floats = array.astype(np.float64)
+        for i, v in enumerate(floats.tolist()):
+            value = v
+            if spec.kind == "int":
+                if not (math.isfinite(v) and v.is_integer()):
+                    raise ScenarioError(f"{where}[{i}] = {v!r}: allowed values are {spec.allowed}")
+                value = int(v)
+            if not spec.check(value):
+                raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values are {spec.allowed or 'finite numbers'}")
+        paths.append(path)
+        columns.append(np.ascontiguousarray(floats))
+    if n == 0:
+        raise ScenarioError("overrides: the arrays are empty; a batch needs at least one run")
+    return paths, columns
+
+
+def scenario_for(scenario: Scenario, overrides: Mapping[str, Sequence[float]], index: int) -> Scenario:
+    """The scenario of run ``index`` of an override batch, validated (for its trajectory or a
+    rerun with ``flexjoint.simulate``)."""
+    raw = scenario.to_toml_dict()
+    for path, values in overrides.items():
+        value = float(np.asarray(values, dtype=np.float64)[index])
+        m = _TERM_PATH.match(path)
+        if m:
+            table, name = _SIGNALS[m.group(1)]
+            raw[table][name][int(m.group(2) or 0)][m.group(3)] = value
+            continue
+        table, _, name = path.rpartition(".")
+        node = raw
+        for part in [p for p in table.split(".") if p]:
+            node = node.setdefault(part, {})
+        node[name] = int(value) if SCHEMA[table][name].kind == "int" else value
+    return Scenario(validate(raw), scenario.path)
+
+
+def _check_builtin(scenario: Scenario, where: str) -> None:
+    backend = scenario.data["sim"].get("backend", "builtin")
+    if backend != "builtin":
+        raise ScenarioError(f"{where}sim.backend = {backend!r}: batches run on the builtin Rust plant only")
+
+
+def _make_job(scenario, overrides):
+    """The core job and the input columns for a scenario with overrides, or a list of scenarios."""
+    if isinstance(scenario, (list, tuple)):
+        if overrides:
+            raise ScenarioError("overrides: give either a list of scenarios or one scenario with overrides")
+        scenarios = [_as_scenario(s) for s in scenario]
+        if not scenarios:
+            raise ScenarioError("scenarios: the list is empty; a batch needs at least one run")
+        for i, s in enumerate(scenarios):
+            _check_builtin(s, f"scenarios[{i}]: ")
+        try:
+            job = _core.BatchJob.from_list([s.to_core() for s in scenarios])
+        except ValueError as e:
+            raise ScenarioError(f"scenarios: {e}") from None
+        names = np.array([s.name for s in scenarios], dtype=object)
+        return job, {"scenario": names}, scenarios
+    base = _as_scenario(scenario)
+    _check_builtin(base, "")
+    paths, columns = _check_overrides(base, overrides or {})
+    try:
+        job = _core.BatchJob.from_overrides(base.to_core(), paths, columns)
+    except ValueError as e:
+        raise ScenarioError(f"overrides: {e}") from None
+    return job, dict(zip(paths, columns)), base
+
+
+def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:
+    """Runs ``job`` in a worker thread (the core releases the GIL) while this thread reports
+    progress and listens for Ctrl-C; returns the rows and whether the batch was interrupted."""
+    box: dict = {}
+
+    def work():
+        try:
+            box["rows"] = job.run(threads)
+        except BaseException as e:  # noqa: BLE001 - handed to the caller below
+            box["error"] = e
+
+    worker = threading.Thread(target=work, name="flexjoint-batch", daemon=True)
+    bar = _progress_bar(progress, total)
+    interrupted = False
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+            done = job.done()
+            if callable(progress) and not isinstance(progress, bool):
+                progress(done, total)
+            if bar is not None:
+                bar.update(done - bar.n)
+    except KeyboardInterrupt:
+        interrupted = True
+        job.cancel()
+        worker.join()
+    finally:
+        if bar is not None:
+            bar.update(job.done() - bar.n)
+            bar.close()
+    if "error" in box:
+        raise box["error"]
+    if callable(progress) and not isinstance(progress, bool) and not interrupted:
+        progress(job.done(), total)
+    rows = box["rows"]
+    return rows, interrupted and not bool(np.all(rows["completed"]))
+
+
+def _progress_bar(progress, total: int):
+    """A tqdm bar that appears once a batch has run for a second (``progress=None``), always
+    (``True``) or never (``False`` or a callback)."""
+    if progress is False or callable(progress) and not isinstance(progress, bool):
+        return None
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="run", desc="flexjoint batch", delay=0.0 if progress else 1.0, leave=False)
+
+
+def _trajectories(base, overrides, scenarios, indices, decimate) -> dict:
+    from .api import simulate
+
+    out = {}
+    for i in indices:
+        s = scenarios[i] if isinstance(scenarios, list) else scenario_for(base, overrides or {}, i)
+        if decimate is not None:
+            s = s.with_values({"sim.decimate": int(decimate)})
+        out[i] = simulate(s, log=True)
+    return out
+
+
+def simulate_batch(
+    scenario: Scenario | str | Path | Sequence[Scenario | str | Path],
+    overrides: Mapping[str, Sequence[float]] | None = None,
+    *,
+    threads: int | None = None,
+    trajectories: Sequence[int] = (),
+    decimate: int | None = None,
+    progress: bool | Callable[[int, int], Any] | None = None,
+    client=None,
+    chunk_size: int | None = None,
+) -> BatchResult:
+    """Runs many simulations: one scenario with per-run parameter overrides, or a list of scenarios.
+
+    Parameters
+    ----------
+    scenario : Scenario, path, or list of them
+        The base scenario, or one scenario per run (then ``overrides`` must be None).
+    overrides : mapping of str to array-like, optional
+        Parameter path -> one value per run, all arrays of the same length N, e.g.
+        ``{"plant.K": Ks, "controller.dob.cutoff": ws, "disturbance.tau_f[0].amplitude": a}``.
+        Every scalar number of the scenario can vary except the time grid (``sim.Ts``, ``sim.T``,
+        ``sim.substeps``); values are checked like scenario keys. Overriding ``plant.*`` changes
+        the true plant only; the controller's nominal ``model.*`` stays as the scenario sets it.
+    threads : int, optional
+        Worker threads (default: one per core). Results do not depend on it.
+    trajectories : sequence of int
+        Indices of runs whose trajectories to return (rerun with ``flexjoint.simulate``, which
+        gives the same metrics bit for bit), in ``BatchResult.trajectories``.
+    decimate : int, optional
+        Keep every n-th period of those trajectories (default: the scenario's ``sim.decimate``).
+    progress : bool or callable, optional
+        None: a progress bar (tqdm) once the batch has taken a second; True: always; False:
+        none; a callable ``progress(done, total)`` is called about every 50 ms instead (raising
+        KeyboardInterrupt in it stops the batch like Ctrl-C).
+    client : dask.distributed.Client, optional
+        Run on this Dask cluster, in chunks of ``chunk_size`` runs (default: four chunks per
+        worker thread); rows are identical to a local run. See ``docs/cluster.md``.
+    chunk_size : int, optional
+        Runs per Dask task.
+
+    Returns
+    -------
+    BatchResult
+        Ctrl-C stops the batch cleanly: the result holds the rows finished so far
+        (``interrupted`` True, ``completed`` False for the rest).
+
+    Raises
+    ------
+    ScenarioError
+        For an unknown path, a value out of range (naming the path, the run index and the
+        allowed values), arrays of different lengths, or a run that fails the core's checks.
+    """
+    if threads is not None and (not isinstance(threads, int) or isinstance(threads, bool) or threads < 1):
+        raise ValueError(f"threads = {threads!r}: allowed values are integers >= 1 (or None: one per core)")
+    for i in trajectories:
+        if not isinstance(i, (int, np.integer)):
+            raise TypeError(f"trajectories: expected run indices, got {i!r}")
+    if decimate is not None and (not isinstance(decimate, (int, np.integer)) or decimate < 1):
+        raise ValueError(f"decimate = {decimate!r}: allowed values are integers >= 1")
+    start = time.perf_counter()
+    if client is not None:
+        rows, inputs, interrupted, scenarios = _run_on_client(client, scenario, overrides, chunk_size, progress, threads)
+    else:
+        job, inputs, scenarios = _make_job(scenario, overrides)
+        rows, interrupted = _run_local(job, threads or 0, progress, len(job))
+    _blank_unfinished(rows)
+    rows["divergence_signal"] = np.array(rows["divergence_signal"], dtype=object)
+    n = len(rows["completed"])
+    for i in trajectories:
+        if not 0 <= int(i) < n:
+            raise IndexError(f"trajectories: run {i} does not exist; the batch has {n} runs")
+    columns = {**inputs, **rows}
+    base = scenarios if not isinstance(scenarios, list) else None
+    traj = _trajectories(base, overrides, scenarios, [int(i) for i in trajectories], decimate)
+    return BatchResult(columns, list(inputs), traj, interrupted, time.perf_counter() - start)
+
+
+def _blank_unfinished(rows: dict) -> None:
+    """Metrics of runs that did not finish (interrupted batch) are NaN."""
+    unfinished = ~np.asarray(rows["completed"], dtype=bool)
+    if unfinished.any():
+        for name in METRICS:
+            rows[name][unfinished] = np.nan
+
+
+def _empty_rows(n: int) -> dict:
+    rows = {name: np.full(n, np.nan) for name in METRICS}
+    rows.update(steps=np.zeros(n, dtype=np.int64), completed=np.zeros(n, dtype=bool),
+                diverged=np.zeros(n, dtype=bool), divergence_t=np.full(n, np.nan),
+                divergence_value=np.full(n, np.nan), divergence_signal=[""] * n)
+    return rows
+
+
+def _run_chunk(scenario, overrides, threads):
+    """One Dask task: a slice of an override batch, or a sub-list of scenarios, run where the
+    worker is; returns the rows as plain numpy arrays and a list."""
+    job, _, _ = _make_job(scenario, overrides)
+    return job.run(threads)
+
+
+def _run_on_client(client, scenario, overrides, chunk_size, progress, threads):
+    """Splits the runs into chunks, one Dask task each, and gathers the rows in run order."""
+    try:
+        from distributed import as_completed
+    except ImportError:
+        raise ImportError("simulate_batch(client=...) needs Dask: pip install 'flexjoint[dask]'") from None
+    job, inputs, scenarios = _make_job(scenario, overrides)  # checks everything before sending work
+    n = len(job)
+    slots = max(1, sum(client.nthreads().values()))
+    if chunk_size is None:
+        chunk_size = max(1, math.ceil(n / (4 * slots)))
+    elif not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+        raise ValueError(f"chunk_size = {chunk_size!r}: allowed values are integers >= 1")
+    bounds = [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
+    futures = {}
+    for a, b in bounds:
+        if isinstance(scenarios, list):
+            part, part_overrides = scenarios[a:b], None
+        else:
+            part, part_overrides = scenarios, {p: c[a:b] for p, c in inputs.items()}
+        # Each task uses one thread unless told otherwise: Dask runs one task per worker thread.
+        futures[client.submit(_run_chunk, part, part_overrides, threads or 1, pure=False)] = (a, b)
+    results, done, interrupted = {}, 0, False
+    bar = _progress_bar(progress, n)
+    try:
+        for future in as_completed(list(futures)):
+            a, b = futures[future]
+            results[a] = future.result()
+            done += b - a
+            if callable(progress) and not isinstance(progress, bool):
+                progress(done, n)
+            if bar is not None:
+                bar.update(b - a)
+    except KeyboardInterrupt:
+        interrupted = True
+        client.cancel([f for f in futures if futures[f][0] not in results])
+    finally:
+        if bar is not None:
+            bar.close()
+    parts = [results.get(a) or _empty_rows(b - a) for a, b in bounds]
+    rows = {}
+    for name in parts[0]:
+        if name == "divergence_signal":
+            rows[name] = [v for part in parts for v in part[name]]
+        else:
+            rows[name] = np.concatenate([np.asarray(part[name]) for part in parts])
+    return rows, inputs, interrupted and len(results) < len(bounds), scenarios

@@ -1,0 +1,179 @@
+"""simulate_batch: rows equal single runs bit for bit, whatever the thread count; validation;
+divergence rows; trajectories of chosen runs; Ctrl-C returns the rows finished so far."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import flexjoint
+from flexjoint import ScenarioError, simulate_batch
+from flexjoint.batch import METRICS, scenario_for
+
+from conftest import PAPER
+
+
+def base(T=2.5, Ts=1e-3):
+    return flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": T, "sim.Ts": Ts})
+
+
+def bits(x) -> bytes:
+    return np.asarray(x, dtype=np.float64).tobytes()
+
+
+def assert_row_is_single_run(result, i, scenario):
+    single = flexjoint.simulate(scenario, log=False)
+    for name in METRICS:
+        assert bits(result[name][i]) == bits(single.metrics()[name]), (i, name)
+    assert result["steps"][i] == single.steps
+    assert bool(result["diverged"][i]) == single.diverged
+
+
+OVERRIDES = {
+    "plant.K": np.linspace(60.0, 140.0, 11),
+    "controller.dob.cutoff": np.linspace(20.0, 80.0, 11),
+    "disturbance.tau_f[0].amplitude": np.linspace(0.0, 150.0, 11),
+    "initial.q": np.linspace(-0.2, 0.2, 11),
+}
+
+
+def test_rows_equal_single_runs_bit_for_bit():
+    s = base()
+    result = simulate_batch(s, OVERRIDES, progress=False)
+    assert len(result) == 11 and result.completed.all() and not result.interrupted
+    np.testing.assert_array_equal(result["plant.K"], OVERRIDES["plant.K"])
+    for i in range(11):
+        assert_row_is_single_run(result, i, scenario_for(s, OVERRIDES, i))
+
+
+@pytest.mark.parametrize("path,values", [
+    ("controller.dob.order", [1, 2, 3]),
+    ("controller.link.kd", [0.1, 0.3, 0.5]),
+    ("controller.idapbc.Kp_prime", [-20.0, -10.0, -5.0]),
+    ("controller.ismc.d_max", [0.0, 50.0, 110.0]),
+    ("model.B", [0.4, 0.55, 0.7]),
+    ("disturbance.tau_ext.omega", [2.0, 5.0, 9.0]),
+    ("reference.q_d[0].amplitude", [0.5, 1.0, 1.5]),
+    ("sim.metrics_from", [0.0, 0.5, 0.9]),
+])
+def test_every_kind_of_parameter(path, values):
+    s = base(T=0.5)
+    result = simulate_batch(s, {path: values}, progress=False)
+    for i in range(len(values)):
+        assert_row_is_single_run(result, i, scenario_for(s, {path: values}, i))
+
+
+def test_bit_identical_for_1_2_4_threads():
+    s = base(T=0.5)
+    n = 37  # not a multiple of the lane count
+    overrides = {"plant.K": np.linspace(50.0, 150.0, n), "controller.ismc.d_max": np.linspace(80.0, 140.0, n)}
+    results = [simulate_batch(s, overrides, threads=t, progress=False) for t in (1, 2, 4)]
+    for other in results[1:]:
+        for name in METRICS:
+            assert bits(other[name]) == bits(results[0][name]), name
+        for name in ("steps", "diverged", "completed"):
+            np.testing.assert_array_equal(other[name], results[0][name])
+
+
+def test_list_of_scenarios_with_different_time_grids():
+    scenarios = [base(T=0.5, Ts=1e-3), base(T=0.3, Ts=1e-4),
+                 flexjoint.load_scenario(PAPER / "idapbc_both.toml").with_values({"sim.T": 0.4}), base(T=0.5, Ts=2e-3)]
+    result = simulate_batch(scenarios, threads=2, progress=False)
+    assert list(result["scenario"]) == [s.name for s in scenarios]
+    for i, s in enumerate(scenarios):
+        assert_row_is_single_run(result, i, s)
+
+
+def test_divergence_is_a_row_not_an_error():
+    s = base(T=1.0)
+    result = simulate_batch(s, {"sim.max_abs": [1e6, 0.5]}, progress=False)
+    assert list(result["diverged"]) == [False, True]
+    single = flexjoint.simulate(scenario_for(s, {"sim.max_abs": [1e6, 0.5]}, 1), log=False)
+    assert single.diverged and result["steps"][1] == single.steps
+    assert result["divergence_signal"][1] == single.divergence["signal"]
+    assert result["divergence_t"][1] == single.divergence["t"]
+    assert result["divergence_value"][1] == single.divergence["value"]
+    assert result["divergence_signal"][0] == ""
+    assert np.isnan(result["divergence_t"][0])
+
+
+def test_trajectories_of_chosen_runs():
+    s = base(T=2.5)
+    result = simulate_batch(s, OVERRIDES, trajectories=[2, 7], decimate=10, progress=False)
+    assert set(result.trajectories) == {2, 7}
+    for i, traj in result.trajectories.items():
+        assert len(traj["t"]) == 250
+        assert bits(list(traj.metrics().values())) == bits(list(result.metrics(i).values()))
+        assert traj.scenario.get("plant.K") == OVERRIDES["plant.K"][i]
+    with pytest.raises(IndexError, match="run 11 does not exist"):
+        simulate_batch(s, OVERRIDES, trajectories=[11], progress=False)
+
+
+@pytest.mark.parametrize("overrides,message", [
+    ({"plant.K": [100.0, 90.0, 80.0, -1.0]}, r"overrides\['plant.K'\]\[3\] = -1.0: allowed values are finite numbers > 0"),
+    ({"plant.K": [100.0, float("nan")]}, r"overrides\['plant.K'\]\[1\] = nan: allowed values are finite numbers > 0"),
+    ({"controller.dob.order": [2, 2.5]}, r"overrides\['controller.dob.order'\]\[1\] = 2.5: allowed values are integers 1 ..= 6"),
+    ({"controller.dob.order": [2, 7]}, r"\[1\] = 7: allowed values are integers 1 ..= 6"),
+    ({"plant.stiffness": [1.0]}, r"overrides\['plant.stiffness'\]: unknown key"),
+    ({"sim.Ts": [1e-3, 1e-4]}, r"overrides\['sim.Ts'\]: the time grid"),
+    ({"controller.idapbc.r4": [1.0]}, r"not a gain of law 'paper'"),
+    ({"controller.ismc.phi": [1.0]}, r"only with controller.ismc.switching = 'sat'"),
+    ({"controller.dob.input": ["measured"]}, r"is a str, not a number"),
+    ({"plant.K": [1.0, 2.0], "plant.B": [1.0]}, r"overrides\['plant.B'\]: 1 values, but 'plant.K' has 2"),
+    ({"plant.K": [[1.0, 2.0]]}, r"expected a 1-D array"),
+    ({"disturbance.tau_f[1].amplitude": [1.0]}, r"has 1 term\(s\); term 1 does not exist"),
+    ({"plant.K": []}, r"the arrays are empty"),
+    ({"model.D": [1.2, 0.0]}, r"overrides: run 1: model.D = 0: allowed values are > 0"),
+])
+def test_bad_overrides_name_the_key_and_the_range(overrides, message):
+    with pytest.raises(ScenarioError, match=message):
+        simulate_batch(base(), overrides, progress=False)
+
+
+def test_bad_arguments():
+    with pytest.raises(ValueError, match="threads = 0"):
+        simulate_batch(base(), {"plant.K": [100.0]}, threads=0)
+    with pytest.raises(ScenarioError, match="either a list of scenarios or one scenario"):
+        simulate_batch([base()], {"plant.K": [100.0]})
+    with pytest.raises(ScenarioError, match="the list is empty"):
+        simulate_batch([])
+
+
+def test_to_pandas():
+    pd = pytest.importorskip("pandas")
+    result = simulate_batch(base(T=2.5), {"plant.K": [80.0, 100.0, 120.0]}, progress=False)
+    df = result.to_pandas()
+    assert isinstance(df, pd.DataFrame) and len(df) == 3
+    assert list(df.columns[:2]) == ["plant.K", "rms_e"]
+    assert df["rms_e"].tolist() == result["rms_e"].tolist()
+
+
+def test_progress_callback_sees_every_run():
+    calls = []
+    result = simulate_batch(base(T=0.3), {"plant.K": np.linspace(80, 120, 20)}, progress=lambda d, n: calls.append((d, n)))
+    assert result.completed.all()
+    assert calls and calls[-1] == (20, 20)
+    assert all(n == 20 and 0 <= d <= 20 for d, n in calls)
+
+
+def test_ctrl_c_returns_the_rows_finished_so_far():
+    s = base(T=10.0, Ts=1e-4)  # about 10 ms per run: 400 runs take seconds
+    overrides = {"plant.K": np.linspace(80.0, 120.0, 400)}
+
+    def interrupt(done, total):
+        raise KeyboardInterrupt
+
+    result = simulate_batch(s, overrides, threads=2, progress=interrupt)
+    assert result.interrupted
+    assert result.n_completed < 400
+    unfinished = ~result.completed
+    assert np.isnan(result["rms_e"][unfinished]).all()
+    assert (result["steps"][unfinished] == 0).all()
+    for i in np.flatnonzero(result.completed)[:3]:
+        assert_row_is_single_run(result, i, scenario_for(s, overrides, i))
+
+
+def test_mujoco_backend_is_refused():
+    s = base().with_values({"sim.backend": "mujoco"})
+    with pytest.raises(ScenarioError, match="builtin Rust plant only"):
+        simulate_batch(s, {"plant.K": [100.0]}, progress=False)
