@@ -15,10 +15,12 @@ pub mod batch;
 pub mod control;
 pub mod error;
 pub mod filter;
+pub mod friction;
 pub mod integrate;
 pub mod math;
 pub mod metrics;
 pub mod plant;
+pub mod sensor;
 pub mod signal;
 pub mod sim;
 

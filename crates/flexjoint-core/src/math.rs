@@ -32,3 +32,14 @@ pub fn sqrt(x: f64) -> f64 {
 pub fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
 }
+
+#[cfg(feature = "std")]
+#[inline(always)]
+pub fn tanh(x: f64) -> f64 {
+    x.tanh()
+}
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+pub fn tanh(x: f64) -> f64 {
+    libm::tanh(x)
+}

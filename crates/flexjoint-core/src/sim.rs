@@ -6,6 +6,8 @@
 //! run and is reported as a [`Divergence`].
 
 use crate::control::{ControlOutput, Controller};
+use crate::friction::{MotorFriction, NoFriction};
+use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_staged, stage_times};
 use crate::plant::{PlantParams, State};
@@ -94,7 +96,8 @@ pub struct SimOutcome {
 
 const STATE_NAMES: [&str; 4] = ["q", "dq", "th", "dth"];
 
-/// Runs the closed loop for `config.steps` periods (or until divergence).
+/// Runs the closed loop for `config.steps` periods (or until divergence), with an ideal sensor
+/// and no motor friction.
 pub fn run<R: Recorder>(
     plant: &PlantParams,
     controller: &mut Controller,
@@ -102,11 +105,25 @@ pub fn run<R: Recorder>(
     disturbances: &Disturbances,
     recorder: &mut R,
 ) -> SimOutcome {
+    run_with(plant, controller, config, disturbances, &mut Ideal, &NoFriction, recorder)
+}
+
+/// [`run`] with a sensor model between plant and controller and motor friction added to tau_f
+/// (T-eqs. 40-43).
+pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
+    plant: &PlantParams,
+    controller: &mut Controller,
+    config: &SimConfig,
+    disturbances: &Disturbances,
+    sensor: &mut S,
+    friction: &F,
+    recorder: &mut R,
+) -> SimOutcome {
     let h = config.ts / config.substeps as f64;
     let mut x = config.x0;
     for k in 0..config.steps {
         let t = k as f64 * config.ts;
-        let out = controller.step(t, &x);
+        let out = controller.step(t, &sensor.measure(&x));
         if !(out.tau_m.abs() <= config.max_abs) {
             return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
         }
@@ -117,7 +134,7 @@ pub fn run<R: Recorder>(
             let times = stage_times(t_j, h);
             let tau_f = times.map(|tt| disturbances.tau_f.value(tt));
             let tau_ext = times.map(|tt| disturbances.tau_ext.value(tt));
-            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, tau_f[stage], tau_ext[stage]), &x, h);
+            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, tau_f[stage] + friction.torque(xx[3]), tau_ext[stage]), &x, h);
         }
         if let Some(i) = (0..4).find(|&i| !(x[i].abs() <= config.max_abs)) {
             let t_next = (k + 1) as f64 * config.ts;

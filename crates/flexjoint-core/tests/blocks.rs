@@ -86,6 +86,7 @@ fn config(dob: bool, ismc: bool) -> ControllerConfig {
         gravity_ff: false,
         motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
         ismc: ismc.then_some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+        tau_max: None,
     }
 }
 

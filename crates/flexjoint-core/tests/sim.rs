@@ -18,6 +18,7 @@ fn config(model: PlantParams, input: DobInput, kp_prime: f64) -> ControllerConfi
         gravity_ff: false,
         motor: MotorLaw::Paper { kp_prime, kd: -5.0, kf: -5.0 },
         ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+        tau_max: None,
     }
 }
 

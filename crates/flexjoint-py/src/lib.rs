@@ -10,7 +10,28 @@ use flexjoint_core::{run, ControlOutput, Controller, Metrics, MetricsSummary};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use spec::{config_error, guarded, spec};
+use flexjoint_core::batch::RunSpec;
+use flexjoint_core::friction::{Friction, NoFriction};
+use flexjoint_core::sensor::{Ideal, Sensor, SensorParams};
+use flexjoint_core::sim::{run_with, Recorder, SimOutcome};
+use spec::{config_error, guarded, realism, spec};
+
+/// One run with the scenario's sensor and friction; the ideal case takes the plain loop.
+fn run_realistic<R: Recorder>(
+    spec: &RunSpec,
+    realism: &(SensorParams, Option<Friction>),
+    controller: &mut Controller,
+    recorder: &mut R,
+) -> PyResult<SimOutcome> {
+    let (sensor, friction) = realism;
+    let (plant, sim, d) = (&spec.plant, &spec.sim, &spec.disturbances);
+    Ok(match (*sensor == SensorParams::IDEAL, friction) {
+        (true, None) => run(plant, controller, sim, d, recorder),
+        (true, Some(f)) => run_with(plant, controller, sim, d, &mut Ideal, f, recorder),
+        (false, None) => run_with(plant, controller, sim, d, &mut Sensor::new(*sensor).map_err(config_error)?, &NoFriction, recorder),
+        (false, Some(f)) => run_with(plant, controller, sim, d, &mut Sensor::new(*sensor).map_err(config_error)?, f, recorder),
+    })
+}
 
 fn output_dict<'py>(py: Python<'py>, o: &ControlOutput) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
@@ -39,16 +60,17 @@ pub(crate) fn metrics_dict<'py>(py: Python<'py>, m: &MetricsSummary) -> PyResult
 fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>, log: bool, decimate: usize) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let spec = spec(scenario)?;
+        let realism = realism(scenario)?;
         let mut controller = Controller::new(&spec.controller).map_err(config_error)?;
         let rows = if log { spec.sim.steps } else { 0 };
         let mut recorder = (Metrics::new(spec.window_start, spec.sim.ts), TrajectoryLog::new(rows, decimate));
         let outcome = py.allow_threads(|| {
             if log {
-                run(&spec.plant, &mut controller, &spec.sim, &spec.disturbances, &mut recorder)
+                run_realistic(&spec, &realism, &mut controller, &mut recorder)
             } else {
-                run(&spec.plant, &mut controller, &spec.sim, &spec.disturbances, &mut recorder.0)
+                run_realistic(&spec, &realism, &mut controller, &mut recorder.0)
             }
-        });
+        })?;
         let result = PyDict::new(py);
         let columns = PyDict::new(py);
         if log {

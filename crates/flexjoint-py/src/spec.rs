@@ -3,6 +3,8 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use flexjoint_core::batch::RunSpec;
+use flexjoint_core::friction::Friction;
+use flexjoint_core::sensor::SensorParams;
 use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
 use flexjoint_core::{ConfigError, ControllerConfig, Disturbances, PlantParams, Signal, SimConfig, Term, TermKind};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -108,7 +110,12 @@ fn ismc_params(c: &Bound<PyDict>) -> PyResult<Option<IsmcParams>> {
     let switching = match switching.as_str() {
         "sign" => Switching::Sign,
         "sat" => Switching::Sat { phi: item(&d, "phi", "controller.ismc")? },
-        other => return Err(PyValueError::new_err(format!("controller.ismc.switching = {other:?}: allowed values are sign, sat"))),
+        "super_twisting" => Switching::SuperTwisting { k1: item(&d, "k1", "controller.ismc")?, k2: item(&d, "k2", "controller.ismc")? },
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "controller.ismc.switching = {other:?}: allowed values are sign, sat, super_twisting"
+            )))
+        }
     };
     Ok(Some(IsmcParams { d_max: item(&d, "d_max", "controller.ismc")?, switching }))
 }
@@ -137,6 +144,7 @@ pub fn spec(dict: &Bound<PyDict>) -> PyResult<RunSpec> {
         gravity_ff: item(&c, "gravity_ff", "controller")?,
         motor: motor_law(&c)?,
         ismc: ismc_params(&c)?,
+        tau_max: item(&c, "tau_max", "actuator")?,
     };
     let disturbances = Disturbances {
         tau_f: signal(item(dict, "tau_f", "scenario")?, "disturbance.tau_f")?,
@@ -145,3 +153,24 @@ pub fn spec(dict: &Bound<PyDict>) -> PyResult<RunSpec> {
     Ok(RunSpec { plant, controller, sim, disturbances, window_start: item(&s, "window_start", "sim")? })
 }
 
+/// The sensor model and motor friction of a scenario (T-eqs. 40-43); ideal and none when the
+/// scenario has neither.
+pub fn realism(dict: &Bound<PyDict>) -> PyResult<(SensorParams, Option<Friction>)> {
+    let sensor = match table(dict, "sensor", "scenario")? {
+        None => SensorParams::IDEAL,
+        Some(t) => SensorParams {
+            noise_std: item(&t, "noise_std", "sensor")?,
+            counts_per_rev: item(&t, "counts_per_rev", "sensor")?,
+            delay: item(&t, "delay", "sensor")?,
+            seed: item(&t, "seed", "sensor")?,
+        },
+    };
+    let friction = match table(dict, "friction", "scenario")? {
+        None => None,
+        Some(t) => Some(
+            Friction::new(item(&t, "viscous", "friction")?, item(&t, "coulomb", "friction")?, item(&t, "speed", "friction")?)
+                .map_err(config_error)?,
+        ),
+    };
+    Ok((sensor, friction))
+}

@@ -23,4 +23,10 @@ impl InertiaReduction {
     pub fn step(&self, u: f64, tau: f64) -> f64 {
         self.ratio * u + (1.0 - self.ratio) * tau
     }
+
+    /// The reduced-motor input u that eq. 2 turns into the motor torque `tau_m` (its inverse).
+    #[inline(always)]
+    pub fn input_for(&self, tau_m: f64, tau: f64) -> f64 {
+        (tau_m - (1.0 - self.ratio) * tau) / self.ratio
+    }
 }

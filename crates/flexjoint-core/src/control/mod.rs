@@ -5,7 +5,8 @@
 //! - proposed: link PD + DOB, IDA-PBC, ISMC;
 //! - "IDA-PBC": link PD + DOB, IDA-PBC (no ISMC);
 //! - "ISMC without DOB": link PD (+ gravity feed-forward), IDA-PBC, ISMC.
-//! Motor inertia reduction (eq. 2) is always the last stage.
+//! Motor inertia reduction (eq. 2) is always the last stage, followed by the actuator limit
+//! where one is set.
 
 pub mod dob;
 pub mod gravity_ff;
@@ -13,6 +14,7 @@ pub mod idapbc;
 pub mod inertia;
 pub mod ismc;
 pub mod link_pd;
+pub mod saturation;
 
 pub use dob::{Dob, DobInput, DobParams};
 pub use gravity_ff::GravityFeedForward;
@@ -20,6 +22,7 @@ pub use idapbc::{IdaPbc, MotorLaw};
 pub use inertia::InertiaReduction;
 pub use ismc::{Ismc, IsmcParams, Switching};
 pub use link_pd::LinkPd;
+pub use saturation::Saturation;
 
 use crate::error::{positive, ConfigError};
 use crate::plant::{PlantParams, Prefix, State};
@@ -44,6 +47,8 @@ pub struct ControllerConfig {
     pub gravity_ff: bool,
     pub motor: MotorLaw,
     pub ismc: Option<IsmcParams>,
+    /// Actuator limit tau_max [N m], if any (T-eq. 44).
+    pub tau_max: Option<f64>,
 }
 
 /// Signals of one control period (all SI).
@@ -78,6 +83,7 @@ pub struct Controller {
     motor: IdaPbc,
     ismc: Option<Ismc>,
     inertia: InertiaReduction,
+    saturation: Option<Saturation>,
 }
 
 impl Controller {
@@ -104,6 +110,10 @@ impl Controller {
             motor: IdaPbc::new(config.motor, b0, &model)?,
             ismc,
             inertia: InertiaReduction::new(model.b, b0)?,
+            saturation: match config.tau_max {
+                Some(tau_max) => Some(Saturation::new(tau_max)?),
+                None => None,
+            },
         })
     }
 
@@ -140,12 +150,22 @@ impl Controller {
         let u0 = self.motor.step(th_d, x);
         let (u_d, sigma) = match &mut self.ismc {
             Some(ismc) => {
-                let out = ismc.step(u0, tau, dth);
+                let out = ismc.switch(dth);
                 (out.u_d, out.sigma)
             }
             None => (0.0, 0.0),
         };
-        let tau_m = self.inertia.step(u0 + u_d, tau);
+        let command = self.inertia.step(u0 + u_d, tau);
+        let tau_m = match &self.saturation {
+            Some(limit) => limit.step(command),
+            None => command,
+        };
+        if let Some(ismc) = &mut self.ismc {
+            // The nominal model gets what the actuator applied (T-eq. 44), so sigma does not
+            // integrate the clipped part; unclipped, that is u0 itself.
+            let u_nominal = if tau_m == command { u0 } else { self.inertia.input_for(tau_m, tau) - u_d };
+            ismc.advance(u_nominal, tau);
+        }
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
 }

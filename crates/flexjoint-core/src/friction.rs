@@ -1,0 +1,48 @@
+//! Motor friction, acting as (part of) the matched torque tau_f of eq. 1 (T-eq. 43):
+//! tau_fric = -(b_v th' + F_c tanh(th'/v_s)), viscous plus Coulomb smoothed over the speed v_s.
+
+use crate::error::{non_negative, positive, ConfigError};
+
+/// Friction torque on the motor as a function of its speed.
+pub trait MotorFriction {
+    fn torque(&self, dth: f64) -> f64;
+}
+
+/// No friction (the paper's plant).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoFriction;
+
+impl MotorFriction for NoFriction {
+    #[inline(always)]
+    fn torque(&self, _dth: f64) -> f64 {
+        0.0
+    }
+}
+
+/// Viscous plus smoothed Coulomb friction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Viscous coefficient b_v [N m s/rad].
+    pub viscous: f64,
+    /// Coulomb level F_c [N m].
+    pub coulomb: f64,
+    /// Smoothing speed v_s [rad/s]: tanh reaches 0.76 F_c at th' = v_s.
+    pub speed: f64,
+}
+
+impl Friction {
+    pub fn new(viscous: f64, coulomb: f64, speed: f64) -> Result<Self, ConfigError> {
+        Ok(Friction {
+            viscous: non_negative("friction.viscous", viscous)?,
+            coulomb: non_negative("friction.coulomb", coulomb)?,
+            speed: positive("friction.speed", speed)?,
+        })
+    }
+}
+
+impl MotorFriction for Friction {
+    #[inline(always)]
+    fn torque(&self, dth: f64) -> f64 {
+        -(self.viscous * dth + self.coulomb * crate::math::tanh(dth / self.speed))
+    }
+}
