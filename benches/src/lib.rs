@@ -37,6 +37,7 @@ impl Setup {
                 gravity_ff: false,
                 motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
                 ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+                tau_max: None,
             },
             sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
             disturbances: Disturbances {
