@@ -122,6 +122,11 @@ SCHEMA: dict[str, dict[str, Field]] = {
     "actuator": {
         "tau_max": _number(None, _positive, "finite numbers > 0", "motor torque limit [N m] (default: none)"),
     },
+    "montecarlo": {
+        "vary": Field("vary", [], doc="parameters drawn per run: a list of {key, dist, fraction}"),
+        "error_bound": _number(0.1, _positive, "finite numbers > 0", "a run meets the bound if RMS e <= this [rad]"),
+        "worst": Field("int", 5, lambda v: 0 <= v <= 100, "integers 0 ..= 100", "worst runs written out for replay"),
+    },
     "controller": {
         "B0": _number(0.11, _positive, "finite numbers > 0", "desired motor inertia [kg m^2] (eq. 2)"),
         "gravity_ff": Field("bool", False, doc="add g(q_d)/K to the motor reference"),
@@ -205,6 +210,32 @@ def _signal(path: str, value: Any, number_kind: str) -> list[dict]:
     return terms
 
 
+#: Distributions of a Monte Carlo parameter: nominal x (1 + fraction U(-1, 1)), or nominal x
+#: (1 + fraction N(0, 1)) with N truncated at 4 standard deviations (T-eq. 47).
+DISTRIBUTIONS = ("uniform", "normal")
+
+_VARY_KEYS = {
+    "key": Field("str", REQUIRED, doc="parameter path, e.g. plant.K or disturbance.tau_f[0].amplitude"),
+    "dist": Field("str", REQUIRED, lambda v: v in DISTRIBUTIONS, ", ".join(DISTRIBUTIONS)),
+    "fraction": _number(REQUIRED, lambda v: math.isfinite(v) and 0 <= v < 1, "finite numbers in [0, 1)",
+                        "half-width (uniform) or standard deviation (normal), relative to the nominal value"),
+}
+
+
+def _vary(path: str, value: Any) -> list[dict]:
+    if not isinstance(value, list):
+        raise ScenarioError(f"{path}: expected a list of tables like {{key = \"plant.K\", dist = \"uniform\", fraction = 0.2}}")
+    out = [_table(f"{path}[{i}]", v, _VARY_KEYS) if isinstance(v, dict) else None for i, v in enumerate(value)]
+    for i, v in enumerate(out):
+        if v is None:
+            raise ScenarioError(f"{path}[{i}]: expected a table like {{key = \"plant.K\", dist = \"uniform\", fraction = 0.2}}")
+    keys = [v["key"] for v in out]
+    duplicate = next((k for k in keys if keys.count(k) > 1), None)
+    if duplicate:
+        raise ScenarioError(f"{path}: {duplicate} appears twice")
+    return out
+
+
 def _table(path: str, given: dict, schema: dict[str, Field]) -> dict:
     unknown = sorted(set(given) - set(schema))
     if unknown:
@@ -216,6 +247,8 @@ def _table(path: str, given: dict, schema: dict[str, Field]) -> dict:
             if spec.default is REQUIRED:
                 raise ScenarioError(f"{where}: missing ({spec.doc or spec.allowed})")
             out[key] = spec.default
+        elif spec.kind == "vary":
+            out[key] = _vary(where, given[key])
         elif spec.kind == "signal":
             out[key] = _signal(where, given[key], "step" if key == "q_d" else "constant")
         else:

@@ -1,0 +1,43 @@
+"""Monte Carlo study of a scenario's [montecarlo] declaration on the batch engine.
+
+Prints the share of runs that stay bounded and meet the error bound and the percentiles of RMS
+error and peak torque; writes summary.json, histogram.png and the worst runs as scenario files
+that `flexjoint simulate` replays exactly.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..montecarlo import histogram, montecarlo, summary_markdown, write_worst
+from ..scenario import load_scenario
+
+
+def add_arguments(parser):
+    parser.add_argument("scenario", help="scenario TOML with a [montecarlo] table")
+    parser.add_argument("--n", type=int, default=1000, help="number of runs (default 1000)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    parser.add_argument("--out", default=None, help="output folder (default: results/montecarlo/<scenario name>)")
+
+
+def run(args) -> int:
+    scenario = load_scenario(args.scenario)
+    result = montecarlo(scenario, args.n, args.seed)
+    out = Path(args.out or Path("results") / "montecarlo" / scenario.name)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = result.summary()
+    worst = write_worst(result, out / "worst")
+    summary["worst_runs"] = [{"run": i, "rms_e": float(result.batch["rms_e"][i]),
+                              "diverged": bool(result.batch["diverged"][i]), "scenario": str(p)}
+                             for i, p in zip(result.worst(), worst)]
+    summary["seed"] = args.seed
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    histogram({scenario.name: result}, out / "histogram.png")
+    print(summary_markdown({scenario.name: result}))
+    print(f"\nworst runs (replay with `flexjoint simulate FILE`):")
+    for row in summary["worst_runs"]:
+        status = "diverged" if row["diverged"] else f"RMS e = {row['rms_e']:.4g} rad"
+        print(f"  run {row['run']}: {status}: {row['scenario']}")
+    print(f"wrote {out / 'summary.json'}, {out / 'histogram.png'}")
+    return 0
