@@ -177,3 +177,42 @@ def test_mujoco_backend_is_refused():
     s = base().with_values({"sim.backend": "mujoco"})
     with pytest.raises(ScenarioError, match="builtin Rust plant only"):
         simulate_batch(s, {"plant.K": [100.0]}, progress=False)
+
+
+def realistic():
+    return base().with_values({
+        "sensor.noise_q": 1e-4, "sensor.noise_dth": 1e-2, "sensor.counts_per_rev": 4096, "sensor.delay": 2,
+        "sensor.seed": 3, "friction.viscous": 0.1, "friction.coulomb": 0.5, "actuator.tau_max": 400.0,
+        "mismatch.K": 0.9,
+    })
+
+
+@pytest.mark.parametrize("overrides", [
+    {"sensor.seed": [0, 1, 2, 2**40], "friction.coulomb": [0.0, 0.5, 1.0, 2.0]},
+    {"mismatch.K": [0.8, 1.0, 1.2, 1.5], "plant.K": [90.0, 100.0, 110.0, 120.0]},
+    {"mismatch.M": [0.8, 1.0, 1.2, 1.5]},
+    {"actuator.tau_max": [50.0, 100.0, 200.0, 1e4], "sensor.delay": [0, 1, 5, 64]},
+    {"sensor.noise_q": [0.0, 0.0, 1e-3, 1e-2], "sensor.noise_dth": [0.0, 1e-2, 0.0, 0.1],
+     "sensor.counts_per_rev": [0, 0, 0, 1024], "sensor.delay": [0, 0, 0, 0], "friction.viscous": [0.0, 0.0, 0.1, 0.0],
+     "friction.coulomb": [0.0, 0.0, 0.0, 0.0]},
+])
+def test_sensor_friction_actuator_mismatch_rows_equal_single_runs(overrides):
+    s = realistic()
+    result = simulate_batch(s, overrides, threads=2, progress=False)
+    for i in range(4):
+        assert_row_is_single_run(result, i, scenario_for(s, overrides, i))
+
+
+def test_super_twisting_gains():
+    s = base().with_values({"controller.ismc.switching": "super_twisting"})
+    overrides = {"controller.ismc.k1": [0.5, 1.65, 3.0], "controller.ismc.k2": [50.0, 110.0, 200.0]}
+    result = simulate_batch(s, overrides, progress=False)
+    for i in range(3):
+        assert_row_is_single_run(result, i, scenario_for(s, overrides, i))
+    with pytest.raises(ScenarioError, match="k1 is used only with controller.ismc.switching = 'super_twisting'"):
+        simulate_batch(base(), {"controller.ismc.k1": [1.0]})
+
+
+def test_seed_beyond_2_53_is_refused_in_a_batch():
+    with pytest.raises(ScenarioError, match=r"overrides\['sensor.seed'\]\[0\] = 9007199254740992: allowed values in a batch"):
+        simulate_batch(realistic(), {"sensor.seed": np.array([2**53], dtype=np.int64)})

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _core
 from .result import METRIC_DOCS
-from .scenario import _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, load_scenario, validate
+from .scenario import _PLANT_KEYS, _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, load_scenario, validate
 
 #: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
 METRICS = tuple(METRIC_DOCS)
@@ -140,6 +140,8 @@ def _override_field(scenario: Scenario, path: str):
         raise ScenarioError(f"{where}: controller.ismc.enabled is false in this scenario")
     if path == "controller.ismc.phi" and data["controller.ismc"]["switching"] != "sat":
         raise ScenarioError(f"{where}: phi is used only with controller.ismc.switching = 'sat'")
+    if path in ("controller.ismc.k1", "controller.ismc.k2") and data["controller.ismc"]["switching"] != "super_twisting":
+        raise ScenarioError(f"{where}: {name} is used only with controller.ismc.switching = 'super_twisting'")
     if table == "controller.idapbc":
         law = data["controller.idapbc"]["law"]
         if name not in LAW_KEYS[law]:
@@ -174,6 +176,8 @@ def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[
                 value = int(v)
             if not spec.check(value):
                 raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values are {spec.allowed or 'finite numbers'}")
+            if path == "sensor.seed" and value >= 2**53:
+                raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values in a batch are integers 0 ..= 2^53 - 1")
         paths.append(path)
         columns.append(np.ascontiguousarray(floats))
     if n == 0:
@@ -225,11 +229,34 @@ def _make_job(scenario, overrides):
     base = _as_scenario(scenario)
     _check_builtin(base, "")
     paths, columns = _check_overrides(base, overrides or {})
+    core_paths, core_columns = _core_columns(base, paths, columns)
     try:
-        job = _core.BatchJob.from_overrides(base.to_core(), paths, columns)
+        job = _core.BatchJob.from_overrides(base.to_core(), core_paths, core_columns)
     except ValueError as e:
         raise ScenarioError(f"overrides: {e}") from None
     return job, dict(zip(paths, columns)), base
+
+
+def _core_columns(base: Scenario, paths: list[str], columns: list[np.ndarray]):
+    """Override columns as the core reads them: the physical plant is plant.X times mismatch.X
+    (as ``Scenario.to_core`` computes it), so either override becomes a ``plant.X`` column."""
+    given = dict(zip(paths, columns))
+    n = len(columns[0]) if columns else 1
+    out_paths, out_columns, done = [], [], set()
+    for path, column in given.items():
+        table, _, key = path.rpartition(".")
+        if table in ("plant", "mismatch") and key in _PLANT_KEYS:
+            if key in done:
+                continue
+            done.add(key)
+            plant = given.get(f"plant.{key}", np.full(n, float(base.data["plant"][key])))
+            factor = given.get(f"mismatch.{key}", np.full(n, float(base.data["mismatch"][key])))
+            out_paths.append(f"plant.{key}")
+            out_columns.append(np.ascontiguousarray(plant * factor))
+        else:
+            out_paths.append(path)
+            out_columns.append(column)
+    return out_paths, out_columns
 
 
 def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:

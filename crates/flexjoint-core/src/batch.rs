@@ -21,6 +21,8 @@ use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use crate::control::{ControlOutput, Controller, ControllerConfig, MotorLaw, Switching};
 use crate::error::ConfigError;
+use crate::friction::{Friction, MotorFriction, NoFriction};
+use crate::sensor::{Sense, Sensor, SensorParams};
 use crate::integrate::{rk4_step_staged, stage_times};
 use crate::math::sin;
 use crate::metrics::{Metrics, MetricsSummary};
@@ -47,6 +49,10 @@ pub struct RunSpec {
     pub disturbances: Disturbances,
     /// Start of the metrics window [s].
     pub window_start: f64,
+    /// What the controller measures (T-eqs. 40-42); [`SensorParams::IDEAL`] for the paper's.
+    pub sensor: SensorParams,
+    /// Motor friction added to tau_f (T-eq. 43); None, or both coefficients 0, for none.
+    pub friction: Option<Friction>,
 }
 
 impl RunSpec {
@@ -56,7 +62,25 @@ impl RunSpec {
         let sim = self.sim.validated()?;
         crate::error::non_negative("sim.metrics_from", self.window_start)?;
         let controller = Controller::new(&self.controller)?;
+        self.sensor_model()?;
+        if let Some(f) = self.friction {
+            Friction::new(f.viscous, f.coulomb, f.speed)?;
+        }
         Ok((plant, controller, sim))
+    }
+
+    /// The sensor, or None when it is ideal (no noise, no quantisation, no delay).
+    pub fn sensor_model(&self) -> Result<Option<Sensor>, ConfigError> {
+        let p = &self.sensor;
+        if p.noise_std == [0.0; 4] && p.counts_per_rev == 0 && p.delay == 0 {
+            return Ok(None);
+        }
+        Sensor::new(*p).map(Some)
+    }
+
+    /// The friction, or None when both coefficients are 0.
+    pub fn friction_model(&self) -> Option<Friction> {
+        self.friction.filter(|f| f.viscous != 0.0 || f.coulomb != 0.0)
     }
 }
 
@@ -116,6 +140,20 @@ pub enum Param {
     DMax,
     /// `controller.ismc.phi`.
     Phi,
+    /// `controller.ismc.{k1, k2}` (super-twisting, index 0..2).
+    SuperTwisting(u8),
+    /// `actuator.tau_max`.
+    TauMax,
+    /// `sensor.{noise_q, noise_dq, noise_th, noise_dth}`.
+    SensorNoise(u8),
+    /// `sensor.counts_per_rev` (an integer).
+    SensorCounts,
+    /// `sensor.delay` (an integer).
+    SensorDelay,
+    /// `sensor.seed` (an integer below 2^53, exact in f64).
+    SensorSeed,
+    /// `friction.{viscous, coulomb, speed}`.
+    Friction(u8),
     /// `initial.{q, dq, th, dth}`.
     Initial(u8),
     /// `sim.max_abs`.
@@ -148,6 +186,17 @@ impl Param {
         if let Some(key) = path.strip_prefix("initial.") {
             return index(&["q", "dq", "th", "dth"], key).map(Param::Initial);
         }
+        if let Some(key) = path.strip_prefix("sensor.") {
+            return match key {
+                "counts_per_rev" => Some(Param::SensorCounts),
+                "delay" => Some(Param::SensorDelay),
+                "seed" => Some(Param::SensorSeed),
+                _ => index(&["noise_q", "noise_dq", "noise_th", "noise_dth"], key).map(Param::SensorNoise),
+            };
+        }
+        if let Some(key) = path.strip_prefix("friction.") {
+            return index(&["viscous", "coulomb", "speed"], key).map(Param::Friction);
+        }
         if let Some(key) = path.strip_prefix("controller.idapbc.") {
             return index(&["Kp_prime", "Kd", "Kf"], key)
                 .map(Param::PaperGain)
@@ -161,6 +210,9 @@ impl Param {
             "controller.dob.cutoff" => return Some(Param::DobCutoff),
             "controller.ismc.d_max" => return Some(Param::DMax),
             "controller.ismc.phi" => return Some(Param::Phi),
+            "controller.ismc.k1" => return Some(Param::SuperTwisting(0)),
+            "controller.ismc.k2" => return Some(Param::SuperTwisting(1)),
+            "actuator.tau_max" => return Some(Param::TauMax),
             "sim.max_abs" => return Some(Param::MaxAbs),
             "sim.metrics_from" => return Some(Param::MetricsFrom),
             _ => {}
@@ -197,6 +249,13 @@ impl Param {
             Param::MatchedGain(i) => ["controller.idapbc.Kp", "controller.idapbc.r4", "controller.idapbc.r5"][i as usize],
             Param::DMax => "controller.ismc.d_max",
             Param::Phi => "controller.ismc.phi",
+            Param::SuperTwisting(i) => ["controller.ismc.k1", "controller.ismc.k2"][i as usize],
+            Param::TauMax => "actuator.tau_max",
+            Param::SensorNoise(i) => ["sensor.noise_q", "sensor.noise_dq", "sensor.noise_th", "sensor.noise_dth"][i as usize],
+            Param::SensorCounts => "sensor.counts_per_rev",
+            Param::SensorDelay => "sensor.delay",
+            Param::SensorSeed => "sensor.seed",
+            Param::Friction(i) => ["friction.viscous", "friction.coulomb", "friction.speed"][i as usize],
             Param::Initial(i) => INITIAL_PATHS[i as usize],
             Param::MaxAbs => "sim.max_abs",
             Param::MetricsFrom => "sim.metrics_from",
@@ -249,6 +308,33 @@ impl Param {
                     return Err(ConfigError { field: self.path(), value, allowed: "nothing: not a gain of law 'paper'" })
                 }
             },
+            Param::SuperTwisting(i) => match c.ismc.as_mut().map(|m| &mut m.switching) {
+                Some(Switching::SuperTwisting { k1, k2 }) => *[k1, k2][i as usize] = value,
+                _ => {
+                    return Err(ConfigError { field: self.path(), value, allowed: "nothing: controller.ismc.switching is not 'super_twisting'" })
+                }
+            },
+            Param::TauMax => c.tau_max = Some(value),
+            Param::SensorNoise(i) => spec.sensor.noise_std[i as usize] = value,
+            Param::SensorCounts | Param::SensorDelay | Param::SensorSeed => {
+                let limit = match self {
+                    Param::SensorCounts => (1u64 << 31) as f64,
+                    Param::SensorDelay => crate::sensor::MAX_DELAY as f64,
+                    _ => ((1u64 << 53) - 1) as f64,
+                };
+                if !(value.fract() == 0.0 && (0.0..=limit).contains(&value)) {
+                    return Err(ConfigError { field: self.path(), value, allowed: "integers in range (seeds below 2^53 in a batch)" });
+                }
+                match self {
+                    Param::SensorCounts => spec.sensor.counts_per_rev = value as u32,
+                    Param::SensorDelay => spec.sensor.delay = value as usize,
+                    _ => spec.sensor.seed = value as u64,
+                }
+            }
+            Param::Friction(i) => {
+                let f = spec.friction.get_or_insert(Friction { viscous: 0.0, coulomb: 0.0, speed: 0.01 });
+                *[&mut f.viscous, &mut f.coulomb, &mut f.speed][i as usize] = value;
+            }
             Param::DMax | Param::Phi => {
                 let Some(ismc) = c.ismc.as_mut() else {
                     return Err(ConfigError { field: self.path(), value, allowed: "nothing: controller.ismc.enabled is false" });
@@ -383,6 +469,8 @@ struct Lane {
     controller: Controller,
     sim: SimConfig,
     disturbances: Disturbances,
+    sensor: Option<Sensor>,
+    friction: Option<Friction>,
     metrics: Metrics,
     x: State,
     out: ControlOutput,
@@ -419,11 +507,14 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
         *row = RunRow::default();
         let Ok(spec) = source.spec(first + offset) else { continue };
         let Ok((plant, controller, sim)) = spec.build() else { continue };
+        let Ok(sensor) = spec.sensor_model() else { continue };
         lanes.push(Lane {
             plant,
             controller,
             sim,
             disturbances: spec.disturbances,
+            sensor,
+            friction: spec.friction_model(),
             metrics: Metrics::new(spec.window_start, sim.ts),
             x: sim.x0,
             out: ControlOutput::default(),
@@ -507,7 +598,12 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
         let t = k as f64 * ts;
         // Controller and recorder (sim::run, first half of a period).
         for lane in lanes.iter_mut().filter(|l| l.alive) {
-            let out = lane.controller.step(t, &lane.x);
+            // sim::run_with: the ideal sensor is the identity.
+            let y = match &mut lane.sensor {
+                None => lane.x,
+                Some(sensor) => sensor.measure(&lane.x),
+            };
+            let out = lane.controller.step(t, &y);
             if !(out.tau_m.abs() <= lane.sim.max_abs) {
                 stop(lane, t, 4, out.tau_m, k);
                 alive -= 1;
@@ -536,7 +632,19 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
                 let tau_f = [0, 1, 2].map(|s| signal_value(&d.tau_f, &f_sin[s], times[s]));
                 let tau_ext = [0, 1, 2].map(|s| signal_value(&d.tau_ext, &e_sin[s], times[s]));
                 let (plant, tau_m) = (&lane.plant, lane.out.tau_m);
-                lane.x = rk4_step_staged(|s, xx| plant.derivative(xx, tau_m, tau_f[s], tau_ext[s]), &lane.x, h);
+                // Motor friction joins tau_f as in sim::run_with (NoFriction adds 0).
+                lane.x = match &lane.friction {
+                    None => rk4_step_staged(
+                        |s, xx| plant.derivative(xx, tau_m, tau_f[s] + NoFriction.torque(xx[3]), tau_ext[s]),
+                        &lane.x,
+                        h,
+                    ),
+                    Some(f) => rk4_step_staged(
+                        |s, xx| plant.derivative(xx, tau_m, tau_f[s] + f.torque(xx[3]), tau_ext[s]),
+                        &lane.x,
+                        h,
+                    ),
+                };
             }
         }
         for lane in lanes.iter_mut().filter(|l| l.alive) {
@@ -557,6 +665,13 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
 /// Runs one spec alone with any recorder (for the trajectories of chosen runs): the single-run
 /// engine, so its metrics equal the batch row.
 pub fn run_one<R: Recorder>(spec: &RunSpec, recorder: &mut R) -> Result<crate::sim::SimOutcome, ConfigError> {
+    use crate::sim::run_with;
     let (plant, mut controller, sim) = spec.build()?;
-    Ok(crate::sim::run(&plant, &mut controller, &sim, &spec.disturbances, recorder))
+    let d = &spec.disturbances;
+    Ok(match (spec.sensor_model()?, spec.friction_model()) {
+        (None, None) => crate::sim::run(&plant, &mut controller, &sim, d, recorder),
+        (None, Some(f)) => run_with(&plant, &mut controller, &sim, d, &mut crate::sensor::Ideal, &f, recorder),
+        (Some(mut s), None) => run_with(&plant, &mut controller, &sim, d, &mut s, &NoFriction, recorder),
+        (Some(mut s), Some(f)) => run_with(&plant, &mut controller, &sim, d, &mut s, &f, recorder),
+    })
 }

@@ -150,7 +150,8 @@ pub fn spec(dict: &Bound<PyDict>) -> PyResult<RunSpec> {
         tau_f: signal(item(dict, "tau_f", "scenario")?, "disturbance.tau_f")?,
         tau_ext: signal(item(dict, "tau_ext", "scenario")?, "disturbance.tau_ext")?,
     };
-    Ok(RunSpec { plant, controller, sim, disturbances, window_start: item(&s, "window_start", "sim")? })
+    let (sensor, friction) = realism(dict)?;
+    Ok(RunSpec { plant, controller, sim, disturbances, window_start: item(&s, "window_start", "sim")?, sensor, friction })
 }
 
 /// The sensor model and motor friction of a scenario (T-eqs. 40-43); ideal and none when the
