@@ -185,7 +185,7 @@ def test_convergence_report_tables_every_ts_and_substep():
 
 def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
     # With a stiff motor law (T-eq. 15, K_p large) th follows th_d and the closed loop tends to
-    # the DOB's nominal design (T-eq. 31); with the paper's soft motor loop it is far from it.
+    # the DOB's nominal design (T-eq. 34); with the paper's soft motor loop it is far from it.
     s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml")
     ideal = abs(A.ideal_motor_gain(s, 5.0))
     stiff = s.with_values({"controller.idapbc.law": "matched", "controller.idapbc.Kp": 1e4})

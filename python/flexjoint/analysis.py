@@ -245,7 +245,8 @@ def motor_reference_loop(scenario: Scenario, discrete: bool = False) -> control.
     control.StateSpace
         Input ``th_d_in`` (what the IDA-PBC law is given); outputs ``th_d`` (what the DOB computes),
         ``th`` and ``q``. With q_d and the disturbances at zero, closing th_d_in = th_d gives back
-        :func:`linearize`; the loop gain in the negative-feedback convention is L = -th_d/th_d_in.
+        :func:`linearize`; the loop gain in the negative-feedback convention is L = -th_d/th_d_in
+        (T-eq. 31).
     """
     rows, outs, states, extra, nx = _build(scenario, discrete, True)
     names = ["th_d", "th", "q"]
@@ -256,11 +257,11 @@ def motor_reference_loop(scenario: Scenario, discrete: bool = False) -> control.
 
 
 def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
-    """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free.
+    """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free (T-eq. 33).
 
     Held: the motor law against the spring alone; for the paper's gains |K_p'|/(K + |K_f| + |K_p'|)
     = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 30). The DOB's
-    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 31).
+    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 34).
     """
     rows, outs, states, extra, nx = _build(scenario, False, True)
     bal = outs["motor_balance"]
@@ -277,7 +278,7 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
 def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
     """e/tau_ext at ``omega`` if the motor tracked its reference exactly (th = th_d).
 
-    The DOB's design assumption (T-eq. 31): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
+    The DOB's design assumption (T-eq. 34): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
     driven by th = u_b, with u_b (1 - Q) = th_c - Q G_n^-1 q and th_c = -(k_p + k_d s) q
     (deviations), so e/tau_ext = P_d/(1 + G C), C = (k_p + k_d s + Q G_n^-1)/(1 - Q),
     P_d = 1/(M s^2 + D s + K + mgl cos q*). Without the DOB, C = k_p + k_d s.
