@@ -1,0 +1,113 @@
+//! Batch rows equal single runs bit for bit, for every block position and group shape.
+
+use flexjoint_core::batch::{run_batch, validate, Control, Overrides, Param, RunRow, RunSpec};
+use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+use flexjoint_core::sensor::SensorParams;
+use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
+
+fn sine(field: &'static str, amplitude: f64, omega: f64) -> Signal {
+    Signal::new(field, &[Term { kind: TermKind::Sine, amplitude, omega, phase: 0.0, t0: 0.0 }]).unwrap()
+}
+
+fn spec(ts: f64, steps: usize) -> RunSpec {
+    RunSpec {
+        plant: PlantParams::PAPER,
+        controller: ControllerConfig {
+            ts,
+            model: PlantParams::PAPER,
+            b0: 0.11,
+            reference: Signal::new("reference.q_d", &[Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 }]).unwrap(),
+            link: LinkPd { kp: 1.0, kd: 0.3 },
+            dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
+            gravity_ff: false,
+            motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
+            ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+            tau_max: None,
+        },
+        sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
+        disturbances: Disturbances { tau_f: sine("disturbance.tau_f", 100.0, 5.0), tau_ext: sine("disturbance.tau_ext", 10.0, 5.0) },
+        window_start: 0.5,
+        sensor: SensorParams::IDEAL,
+        friction: None,
+    }
+}
+
+fn single(s: &RunSpec) -> (flexjoint_core::MetricsSummary, usize) {
+    let mut controller = Controller::new(&s.controller).unwrap();
+    let mut metrics = Metrics::new(s.window_start, s.sim.ts);
+    let outcome = run(&s.plant, &mut controller, &s.sim, &s.disturbances, &mut metrics);
+    (metrics.summary(), outcome.steps)
+}
+
+fn same(a: &flexjoint_core::MetricsSummary, b: &flexjoint_core::MetricsSummary) -> bool {
+    let f = |m: &flexjoint_core::MetricsSummary| {
+        [m.rms_e, m.max_e, m.iae, m.peak_tau_m, m.tv_tau_m, m.rms_track, m.max_sigma, m.tv_th_d, m.window].map(f64::to_bits)
+    };
+    f(a) == f(b)
+}
+
+#[test]
+fn override_rows_equal_single_runs() {
+    let base = spec(1e-3, 1500);
+    let k: Vec<f64> = (0..19).map(|i| 60.0 + 5.0 * i as f64).collect();
+    let amp: Vec<f64> = (0..19).map(|i| 10.0 * i as f64).collect();
+    let params = [Param::parse("plant.K").unwrap(), Param::parse("disturbance.tau_f[0].amplitude").unwrap()];
+    let columns = [k.as_slice(), amp.as_slice()];
+    let source = Overrides { base, params: &params, columns: &columns };
+    validate(&source).unwrap();
+    let mut rows = vec![RunRow::default(); 19];
+    run_batch(&source, &mut rows, &Control::default());
+    for (i, row) in rows.iter().enumerate() {
+        let mut s = base;
+        s.plant.k = k[i];
+        s.disturbances.tau_f = sine("disturbance.tau_f", amp[i], 5.0);
+        let (m, steps) = single(&s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
+    }
+}
+
+#[test]
+fn mixed_shapes_and_divergence() {
+    // Different time grids and disturbance frequencies in one list: several groups per block.
+    let mut specs = Vec::new();
+    for i in 0..13 {
+        let mut s = spec(if i % 3 == 0 { 1e-3 } else { 5e-4 }, 800 + 100 * (i % 2));
+        if i % 4 == 1 {
+            s.disturbances.tau_ext = sine("disturbance.tau_ext", 10.0, 7.0);
+        }
+        if i == 5 {
+            s.sim.max_abs = 0.5; // stops early
+        }
+        specs.push(s);
+    }
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(&specs, &mut rows, &Control::default());
+    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
+        let (m, steps) = single(s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
+    }
+    assert!(rows[5].divergence.is_some() && rows[5].steps < 800);
+}
+
+#[test]
+fn bad_overrides_are_reported_with_their_run() {
+    let base = spec(1e-3, 100);
+    let params = [Param::parse("plant.K").unwrap()];
+    let k = [100.0, 90.0, -1.0];
+    let columns = [&k[..]];
+    let err = validate(&Overrides { base, params: &params, columns: &columns }).unwrap_err();
+    assert_eq!(err.run, 2);
+    assert_eq!(err.error.field, "plant.K");
+    assert!(Param::parse("sim.Ts").is_none() && Param::parse("plant.stiffness").is_none());
+    assert_eq!(Param::parse("disturbance.tau_ext.omega").unwrap().path(), "disturbance.tau_ext");
+}
+
+#[test]
+fn cancelled_batch_leaves_rows_not_completed() {
+    let specs = vec![spec(1e-3, 5000); 9];
+    let control = Control::default();
+    control.cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(&specs, &mut rows, &control);
+    assert!(rows.iter().all(|r| !r.completed));
+}
