@@ -3,7 +3,7 @@
 PYTHON ?= python3
 VENV   := .venv
 PY     := $(VENV)/bin/python
-EXTRAS := test,mujoco
+EXTRAS := test,mujoco,dask
 OUT    ?= results/paper
 
 .PHONY: setup reproduce test test-rust test-python bench clean
