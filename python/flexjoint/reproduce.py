@@ -1,6 +1,7 @@
 """Reproduction of the paper's Section IV: run every paper scenario with the printed motor law
 (eq. 27) and with the matched law (T-eq. 15), draw Figs. 3-8, compute the metrics and the
-verdicts on claims C1-C5, and write metrics.json and REPORT.md."""
+verdicts on claims C1-C5, run the Monte Carlo robustness study of scenarios/robustness, and
+write metrics.json and REPORT.md."""
 
 from __future__ import annotations
 
@@ -9,15 +10,20 @@ import shutil
 import sys
 from pathlib import Path
 
-from . import claims, plots
+from . import claims, montecarlo, plots
 from .api import simulate
 from .result import METRIC_DOCS
 from .scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIOS = ROOT / "scenarios" / "paper"
+ROBUSTNESS = ROOT / "scenarios" / "robustness"
+#: The robustness study: controller label -> scenario, N runs, seed.
+STUDY = {"proposed": "proposed_mismatch", "IDA-PBC": "idapbc_mismatch", "ISMC without DOB": "ismc_nodob_mismatch"}
+MC_RUNS, MC_SEED = 1000, 0
 LAWS = {"paper": "printed law (eq. 27)", "matched": "matched law (T-eq. 15)"}
 README_BEGIN, README_END = "<!-- reproduce:begin -->", "<!-- reproduce:end -->"
+ROBUST_BEGIN, ROBUST_END = "<!-- robustness:begin -->", "<!-- robustness:end -->"
 
 
 def run_all(scenario_dir: Path = SCENARIOS, law: str = "paper", progress=None) -> dict:
@@ -31,6 +37,29 @@ def run_all(scenario_dir: Path = SCENARIOS, law: str = "paper", progress=None) -
         if progress:
             progress(f"[{i + 1}/{len(claims.RUNS)}] {name} ({LAWS[law]}): {runs[name].message()}")
     return runs
+
+
+def robustness_study(n: int = MC_RUNS, seed: int = MC_SEED, progress=None) -> dict:
+    """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each)."""
+    return {label: montecarlo.montecarlo(montecarlo.load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
+                                         progress=progress)
+            for label, name in STUDY.items()}
+
+
+def robustness_block(study: dict) -> str:
+    """The README section between the robustness markers."""
+    first = next(iter(study.values()))
+    return "\n".join([
+        ROBUST_BEGIN,
+        f"N = {first.n} runs per controller, seed {first.seed}: the physical M, mgl, K, D, B each drawn uniformly "
+        "within +-20 % of the paper's values (the controllers keep the nominal model), both disturbances, "
+        f"Ts = {first.scenario.get('sim.Ts'):g} s, T = {first.scenario.get('sim.T'):g} s. Regenerate with "
+        "`make reproduce`, or one controller with "
+        f"`flexjoint montecarlo scenarios/robustness/{first.scenario.name}.toml --n {first.n} --seed {first.seed}`.",
+        "",
+        montecarlo.summary_markdown(study),
+        ROBUST_END,
+    ])
 
 
 def verdict_table(verdicts: dict[str, list[claims.Verdict]]) -> str:
@@ -66,7 +95,7 @@ def _setup(scenario) -> str:
             f"{g('controller.ismc.switching')} switching.")
 
 
-def report(all_runs: dict, verdicts: dict, figures: list[Path]) -> str:
+def report(all_runs: dict, verdicts: dict, figures: list[Path], study: dict | None = None) -> str:
     """The text of REPORT.md."""
     first = all_runs["paper"]["proposed_both"].scenario
     parts = [
@@ -92,6 +121,9 @@ def report(all_runs: dict, verdicts: dict, figures: list[Path]) -> str:
     parts += ["## Metrics", "", "Definitions: " + "; ".join(f"`{k}` {d}" for k, d in METRIC_DOCS.items()) + ".", ""]
     for law, runs in all_runs.items():
         parts += [f"### {LAWS[law]}", "", _metrics_table(runs), ""]
+    if study:
+        block = robustness_block(study).split("\n")[1:-1]
+        parts += ["## Robustness: Monte Carlo under model mismatch", ""] + block + ["", "![robustness](robustness.png)", ""]
     parts += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
     return "\n".join(parts)
 
@@ -102,20 +134,21 @@ def readme_block(verdicts: dict, figure_dir: str) -> str:
     return "\n".join([README_BEGIN, verdict_table(verdicts), "", figs, README_END])
 
 
-def update_readme(readme: Path, block: str) -> None:
+def update_readme(readme: Path, block: str, begin: str = README_BEGIN, end: str = README_END) -> None:
+    """Replaces the text between ``begin`` and ``end`` (both included) with ``block``."""
     text = readme.read_text()
-    if README_BEGIN not in text or README_END not in text:
-        raise ValueError(f"{readme}: markers {README_BEGIN} ... {README_END} not found")
-    head, rest = text.split(README_BEGIN, 1)
-    tail = rest.split(README_END, 1)[1]
+    if begin not in text or end not in text:
+        raise ValueError(f"{readme}: markers {begin} ... {end} not found")
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
     readme.write_text(head + block + tail)
 
 
-def reproduce(out: Path, readme: Path | None = None, progress=print) -> dict:
+def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: int = MC_RUNS) -> dict:
     """Runs everything and writes figures, metrics.json and REPORT.md into ``out``.
 
-    With ``readme``, also refreshes its verdict table and copies the figures to docs/figures.
-    Returns the verdicts by law.
+    With ``readme``, also refreshes its verdict and robustness tables and copies the figures to
+    docs/figures. ``mc_runs = 0`` skips the Monte Carlo study. Returns the verdicts by law.
     """
     out.mkdir(parents=True, exist_ok=True)
     all_runs = {law: run_all(law=law, progress=progress) for law in LAWS}
@@ -128,14 +161,23 @@ def reproduce(out: Path, readme: Path | None = None, progress=print) -> dict:
         "runs": {law: {n: r.metrics() for n, r in runs.items()} for law, runs in all_runs.items()},
         "claims": {law: [v.__dict__ for v in vs] for law, vs in verdicts.items()},
     }
+    study = None
+    if mc_runs:
+        progress(f"Monte Carlo: {mc_runs} runs for each of {', '.join(STUDY)}")
+        study = robustness_study(mc_runs, progress=None if sys.stderr.isatty() else False)
+        montecarlo.histogram(study, out / "robustness.png")
+        metrics["robustness"] = {label: r.summary() for label, r in study.items()}
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
-    (out / "REPORT.md").write_text(report(all_runs, verdicts, figures))
+    (out / "REPORT.md").write_text(report(all_runs, verdicts, figures, study))
     if readme is not None:
         figure_dir = readme.parent / "docs" / "figures"
         figure_dir.mkdir(parents=True, exist_ok=True)
         for path in figures:
             shutil.copy(path, figure_dir / path.name)
         update_readme(readme, readme_block(verdicts, "docs/figures"))
+        if study:
+            shutil.copy(out / "robustness.png", figure_dir / "robustness.png")
+            update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)
     progress(f"wrote {', '.join(p.name for p in figures)}, metrics.json, REPORT.md to {out}")
     return verdicts
 

@@ -14,11 +14,13 @@ from ..reproduce import reproduce
 def add_arguments(parser):
     parser.add_argument("--out", default="results/paper", help="output folder (default: results/paper)")
     parser.add_argument("--readme", default=None, metavar="README.md",
-                        help="also refresh this README's verdict table and docs/figures beside it")
+                        help="also refresh this README's verdict and robustness tables and docs/figures beside it")
+    parser.add_argument("--mc-runs", type=int, default=1000,
+                        help="Monte Carlo runs per controller for the robustness section (default 1000; 0 skips it)")
 
 
 def run(args) -> int:
-    verdicts = reproduce(Path(args.out), Path(args.readme) if args.readme else None)
+    verdicts = reproduce(Path(args.out), Path(args.readme) if args.readme else None, mc_runs=args.mc_runs)
     for law, vs in verdicts.items():
         print(f"{law} law: " + ", ".join(f"{v.claim} {v.verdict}" for v in vs))
     held = sum(v.verdict != FAILS for vs in verdicts.values() for v in vs)
