@@ -26,6 +26,7 @@ test-python:
 
 bench: setup
 	$(PY) benches/run.py
+	$(PY) benches/long_run.py
 
 clean:
 	rm -rf target $(VENV) results
