@@ -32,11 +32,13 @@ def test_linearize_names_and_shape():
     assert sys.isctime()
 
 
-@pytest.mark.parametrize("law,key,amplitude", [
-    ("paper", "tau_ext", 0.5), ("paper", "tau_f", 5.0), ("matched", "tau_ext", 0.5),
+@pytest.mark.parametrize("law,key,amplitude,extra", [
+    ("paper", "tau_ext", 0.5, {}), ("paper", "tau_f", 5.0, {}), ("matched", "tau_ext", 0.5, {}),
+    ("paper", "tau_ext", 0.5, {"controller.dob.input": "measured"}),
+    ("paper", "tau_ext", 0.5, {"controller.dob.enabled": False, "controller.gravity_ff": True}),
 ])
-def test_nonlinear_steady_state_amplitude_matches_linear_prediction(law, key, amplitude):
-    s = _base(**{f"disturbance.{key}": _sine(amplitude), "controller.idapbc.law": law})
+def test_nonlinear_steady_state_amplitude_matches_linear_prediction(law, key, amplitude, extra):
+    s = _base(**{f"disturbance.{key}": _sine(amplitude), "controller.idapbc.law": law, **extra})
     predicted = A.predicted_error_amplitude(s)
     predicted_discrete = A.predicted_error_amplitude(s, A.linearize(s, discrete=True))
     r = flexjoint.simulate(s).check()
@@ -94,7 +96,10 @@ def test_without_dob_static_error_matches_hand_solution():
     g = A.gain(A.linearize(s), "tau_ext", "e", 0.0).real
     # Statics (deviations, q_d = 0): K (th - q) - kg q + tau_ext = 0;
     # motor at rest: u0 = tau, u0 = K_p' (th - th_d) + K_f (th - q), th_d = -k_p q.
-    kp, kg, k = s.get("controller.link.kp"), 41.16 * np.cos(1.0), 100.0
+    # Gravity is linearised at the rest point q* (T-eq. 35), not at q_d: this loop does not reach q_d.
+    q_star = A.equilibrium(s)["q"]
+    assert q_star < 0.5
+    kp, kg, k = s.get("controller.link.kp"), 41.16 * np.cos(q_star), 100.0
     a = np.array([[-(k + kg), k], [-10 * kp + 5 + k, -10 - 5 - k]])
     q, _ = np.linalg.solve(a, [-1.0, 0.0])
     assert g == pytest.approx(q, rel=1e-10)
@@ -194,3 +199,28 @@ def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
     assert abs(A.gain(A.linearize(stiff), "tau_ext", "e", 5.0)) == pytest.approx(ideal, rel=0.03)
     paper = abs(A.gain(A.linearize(s), "tau_ext", "e", 5.0))
     assert paper > 5 * ideal
+
+
+@pytest.mark.parametrize("values", [
+    {}, {"controller.dob.input": "measured"}, {"controller.dob.enabled": False, "controller.gravity_ff": True},
+    {"controller.gravity_ff": True}, {"controller.idapbc.law": "matched", "disturbance.tau_ext": 3.0,
+                                      "disturbance.tau_f": 10.0},
+])
+def test_rest_point_matches_the_end_of_the_nonlinear_run(values):
+    # T-eq. 35 against the simulation after the transients (20 s, slowest pole about -2.8/s).
+    s = _base(**{"sim.T": 20.0, **values})
+    rest = A.equilibrium(s)
+    r = flexjoint.simulate(s).check()
+    assert r["q"][-1] == pytest.approx(rest["q"], abs=1e-7)
+    assert r["th"][-1] == pytest.approx(rest["th"], abs=1e-7)
+    assert r["th_d"][-1] == pytest.approx(rest["th_d"], abs=1e-6)
+
+
+def test_static_offset_of_t_eq_32_and_the_baselines_static_error():
+    # Command-fed DOB: q = q_d, th - th_d = -g(q_d)(1 + |K_f|/K)/|K_p'| (T-eq. 32).
+    rest = A.equilibrium(_base())
+    assert rest["e"] == pytest.approx(0.0, abs=1e-10)
+    assert rest["th"] - rest["th_d"] == pytest.approx(-41.16 * np.sin(1.0) * 1.05 / 10, rel=1e-9)
+    # Without the DOB, g(q_d)/K feed-forward does not cover the motor's offset: a static error remains.
+    nodob = A.equilibrium(flexjoint.load_scenario(PAPER / "ismc_nodob_none.toml"))
+    assert nodob["e"] < -0.5

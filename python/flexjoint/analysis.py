@@ -2,8 +2,8 @@
 
 The closed loop of a scenario (plant eq. 1, DOB filters T-eqs. 9-9b, link PD T-eq. 6, gravity
 feed-forward T-eq. 8, IDA-PBC law eq. 27 or T-eq. 15, inertia reduction eq. 2; the ISMC off)
-is linear except for gravity, so its linearisation at the operating point q* (the steady part
-of q_d) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 30). Signals are deviations from
+is linear except for gravity, so its linearisation at the rest point q* (T-eq. 35; q* = q_d
+whenever the DOB is fed the command) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 30). Signals are deviations from
 the equilibrium the DOB settles to. ``docs/theory.md``, section "Linear analysis", derives it.
 
 Two forms:
@@ -31,9 +31,80 @@ INPUTS = ["q_d", "tau_f", "tau_ext"]
 OUTPUTS = ["e", "th_d", "tau_m"]
 
 
-def operating_point(scenario: Scenario) -> float:
-    """q*: the steady part of the reference (constants and steps; sine terms left out) [rad]."""
+def reference_value(scenario: Scenario) -> float:
+    """The steady part of the reference q_d (constants and steps; sine terms left out) [rad]."""
     return float(sum(t["amplitude"] for t in scenario.get("reference.q_d") if t["kind"] in ("constant", "step")))
+
+
+def _steady(scenario: Scenario, key: str) -> float:
+    return float(sum(t["amplitude"] for t in scenario.get(key) if t["kind"] in ("constant", "step")))
+
+
+def equilibrium(scenario: Scenario) -> dict:
+    """The rest point of the closed loop (ISMC off) for the steady reference and disturbances (T-eq. 35).
+
+    At rest q' = th' = 0 and both DOB filters sit at their DC gain 1, so dhat = q - v, with
+    v = th_d (command: th_c = q, hence q = q_d unless a feed-forward offsets th_c) or v = th
+    (measured: th_d = th_c - q + th). Link and motor balance, eq. 1 with eq. 2:
+    K (th - q) + D 0 - mgl sin q + tau_ext = 0 and tau_m(q, th) - K (th - q) + tau_f = 0,
+    solved for (q, th).
+
+    Returns
+    -------
+    dict
+        q, th, th_d [rad] and the static link error e = q - q_d [rad].
+    """
+    import scipy.optimize
+
+    data = scenario.data
+    p, mdl = physical_plant(scenario), data["model"]
+    c, link, dob, ida = data["controller"], data["controller.link"], data["controller.dob"], data["controller.idapbc"]
+    b0 = c["B0"]
+    q_d = reference_value(scenario)
+    tau_f, tau_ext = _steady(scenario, "disturbance.tau_f"), _steady(scenario, "disturbance.tau_ext")
+    ff = mdl["mgl"] * math.sin(q_d) / mdl["K"] if c["gravity_ff"] else 0.0
+
+    def th_d_of(q, th):
+        th_c = q_d + link["kp"] * (q_d - q) + ff
+        if not dob["enabled"]:
+            return th_c
+        if dob["input"] == "command":
+            return None  # th_c = q fixes q; th_d is then free and solved for
+        return th_c - q + th
+
+    def motor_torque(q, th, th_d):
+        if ida["law"] == "paper":
+            u0 = ida["Kp_prime"] * (th - th_d) + ida["Kf"] * (th - q)
+        else:
+            u0 = -(1 + 2 * ida["r5"] * b0) * ida["Kp"] * (th - th_d) - 2 * ida["r5"] * b0 * mdl["K"] * (th - q)
+        tau_hat = mdl["K"] * (th - q)
+        return mdl["B"] / b0 * u0 + (1 - mdl["B"] / b0) * tau_hat
+
+    def residual(z):
+        if dob["enabled"] and dob["input"] == "command":
+            q, th, th_d = z
+            link_pd = q_d + link["kp"] * (q_d - q) + ff - q  # th_c = q
+        else:
+            q, th = z
+            th_d, link_pd = th_d_of(q, th), None
+        tau = p["K"] * (th - q)
+        eqs = [tau - p["mgl"] * math.sin(q) + tau_ext, motor_torque(q, th, th_d) - tau + tau_f]
+        return eqs + ([link_pd] if link_pd is not None else [])
+
+    th0 = q_d + p["mgl"] * math.sin(q_d) / p["K"]
+    command = dob["enabled"] and dob["input"] == "command"
+    z0 = [q_d, th0, th0] if command else [q_d, th0]
+    z, info, ok, msg = scipy.optimize.fsolve(residual, z0, full_output=True, xtol=1e-12)
+    if max(abs(v) for v in residual(z)) > 1e-8:
+        raise ScenarioError(f"{scenario.name}: no rest point of the closed loop found near q_d ({msg})")
+    q, th = float(z[0]), float(z[1])
+    th_d = float(z[2]) if command else float(th_d_of(q, th))
+    return {"q": q, "th": th, "th_d": th_d, "e": q - q_d}
+
+
+def operating_point(scenario: Scenario) -> float:
+    """q*: the link angle of the closed loop's rest point (T-eq. 35), where gravity is linearised [rad]."""
+    return equilibrium(scenario)["q"]
 
 
 # --- DOB filters in continuous time (mirrors crates/flexjoint-core/src/filter.rs) ------------
@@ -160,7 +231,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     # Link PD, T-eq. 6 (q_d' = 0: a step reference), and gravity feed-forward, T-eq. 8.
     th_c = (1 + link["kp"]) * qd - link["kp"] * qv - link["kd"] * dqv
     if c["gravity_ff"]:
-        th_c = th_c + mdl["mgl"] * math.cos(q_star) / mdl["K"] * qd
+        th_c = th_c + mdl["mgl"] * math.cos(reference_value(scenario)) / mdl["K"] * qd
     # DOB, T-eq. 9: dhat = Q G_n^-1 [q] - Q [v]; th_d = th_c - dhat (eq. 10).
     if dob["enabled"]:
         dhat = np.zeros_like(qv)
@@ -214,7 +285,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
 
 
 def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
-    """The closed loop linearised at q_d, ISMC off (T-eq. 30).
+    """The closed loop linearised at its rest point (T-eq. 35: q_d when the DOB is fed the command), ISMC off (T-eq. 30).
 
     Parameters
     ----------
@@ -342,6 +413,7 @@ class Analysis:
     gains: dict
     predicted_amplitude: float
     operating_point: float
+    rest: dict
 
     def lines(self) -> list[str]:
         """The report as text lines, the stability verdict first."""
@@ -350,6 +422,9 @@ class Analysis:
                + ("STABLE" if self.stable else "UNSTABLE")
                + f"; sampled at Ts = {s.get('sim.Ts'):g} s: spectral radius {self.discrete_radius:.9f} "
                + ("(stable)" if self.discrete_stable else "(UNSTABLE)")]
+        r = self.rest
+        out.append(f"rest point (T-eq. 35): q = {r['q']:.7g} rad (static error e = {r['e']:.4g} rad), "
+                   f"th = {r['th']:.7g} rad, th_d = {r['th_d']:.7g} rad, th - th_d = {r['th'] - r['th_d']:.5g} rad")
         out.append("closed-loop poles [1/s]:")
         for p in sorted(self.poles, key=lambda z: (z.real, z.imag)):
             if p.imag < -1e-9:
@@ -397,6 +472,7 @@ def analyze(scenario: Scenario) -> Analysis:
         ``stable`` (continuous model) and ``discrete_stable`` (sampled-data model at Ts) say
         whether the linearised closed loop is asymptotically stable.
     """
+    rest = equilibrium(scenario)
     sys = linearize(scenario)
     poles = np.linalg.eigvals(np.asarray(sys.A))
     stable = bool(np.all(poles.real < 0))
@@ -408,7 +484,7 @@ def analyze(scenario: Scenario) -> Analysis:
     gains = {w: {"tau_ext": gain(sys, "tau_ext", "e", w), "tau_f": gain(sys, "tau_f", "e", w)}
              for w in disturbance_frequencies(scenario)}
     return Analysis(scenario, sys, poles, stable, radius, radius < 1.0, margins, free, held, gains,
-                    predicted_error_amplitude(scenario, sys), operating_point(scenario))
+                    predicted_error_amplitude(scenario, sys), rest["q"], rest)
 
 
 def bode_plots(analysis: Analysis, path: str | Path) -> Path:
