@@ -5,6 +5,7 @@ import math
 import string
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -110,6 +111,14 @@ def test_random_edits_never_crash(tmp_path, changes):
     check(raw, tmp_path)
 
 
+def assert_rejected_naming(tmp_path, raw: dict, key: str) -> None:
+    path = tmp_path / "bad.toml"
+    path.write_text(to_toml(raw))
+    with pytest.raises(ScenarioError) as info:
+        fj.load_scenario(path)
+    assert key in str(info.value)
+
+
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.sampled_from(["plant.M", "plant.K", "plant.B", "model.M", "model.K", "model.B", "model.D",
                         "controller.B0", "controller.dob.cutoff", "controller.dob.order", "sim.Ts", "sim.T",
@@ -118,35 +127,19 @@ def test_random_edits_never_crash(tmp_path, changes):
 def test_zero_negative_and_non_finite_physical_parameters_are_named(tmp_path, key, value):
     raw = {"sim": dict(BASE["sim"])}
     put(raw, key, value)
-    path = tmp_path / "bad.toml"
-    path.write_text(to_toml(raw))
-    try:
-        fj.load_scenario(path)
-    except ScenarioError as e:
-        assert key in str(e)
-    else:
-        raise AssertionError(f"{key} = {value!r} was accepted")
+    assert_rejected_naming(tmp_path, raw, key)
 
 
-def test_absurd_sizes_are_rejected_before_running(tmp_path):
-    for raw, key in [({"sim": {"T": 1e9, "Ts": 1e-6}}, "sim.T / sim.Ts"), ({"sim": {"Ts": 1.0, "T": 0.5}}, "sim.Ts"),
-                     ({"controller": {"dob": {"order": 0}}}, "controller.dob.order"),
-                     ({"disturbance": {"tau_f": [{"kind": "sine", "amplitude": 1.0, "omega": 1.0}] * 9}}, "disturbance.tau_f")]:
-        path = tmp_path / "absurd.toml"
-        path.write_text(to_toml(raw))
-        try:
-            fj.load_scenario(path)
-        except ScenarioError as e:
-            assert key in str(e)
-        else:
-            raise AssertionError(f"{raw} was accepted")
+@pytest.mark.parametrize("raw, key", [
+    ({"sim": {"T": 1e9, "Ts": 1e-6}}, "sim.T / sim.Ts"),
+    ({"sim": {"Ts": 1.0, "T": 0.5}}, "sim.Ts"),
+    ({"controller": {"dob": {"order": 0}}}, "controller.dob.order"),
+    ({"disturbance": {"tau_f": [{"kind": "sine", "amplitude": 1.0, "omega": 1.0}] * 9}}, "disturbance.tau_f"),
+])
+def test_absurd_sizes_are_rejected_before_running(tmp_path, raw, key):
+    assert_rejected_naming(tmp_path, raw, key)
 
 
 def test_a_log_too_large_for_memory_is_refused_with_the_decimation_key():
-    s = fj.scenario_from_dict({"sim": {"T": 3600.0, "Ts": 1e-5}})
-    try:
-        fj.simulate(s)
-    except ScenarioError as e:
-        assert "sim.decimate" in str(e)
-    else:
-        raise AssertionError("a 3.6e8-sample log was accepted")
+    with pytest.raises(ScenarioError, match="sim.decimate"):
+        fj.simulate(fj.scenario_from_dict({"sim": {"T": 3600.0, "Ts": 1e-5}}))
