@@ -96,7 +96,7 @@ def test_without_dob_static_error_matches_hand_solution():
     g = A.gain(A.linearize(s), "tau_ext", "e", 0.0).real
     # Statics (deviations, q_d = 0): K (th - q) - kg q + tau_ext = 0;
     # motor at rest: u0 = tau, u0 = K_p' (th - th_d) + K_f (th - q), th_d = -k_p q.
-    # Gravity is linearised at the rest point q* (T-eq. 35), not at q_d: this loop does not reach q_d.
+    # Gravity is linearised at the rest point q* (T-eq. 33), not at q_d: this loop does not reach q_d.
     q_star = A.equilibrium(s)["q"]
     assert q_star < 0.5
     kp, kg, k = s.get("controller.link.kp"), 41.16 * np.cos(q_star), 100.0
@@ -190,7 +190,7 @@ def test_convergence_report_tables_every_ts_and_substep():
 
 def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
     # With a stiff motor law (T-eq. 15, K_p large) th follows th_d and the closed loop tends to
-    # the DOB's nominal design (T-eq. 34); with the paper's soft motor loop it is far from it.
+    # the DOB's nominal design (T-eq. 35); with the paper's soft motor loop it is far from it.
     s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml")
     ideal = abs(A.ideal_motor_gain(s, 5.0))
     stiff = s.with_values({"controller.idapbc.law": "matched", "controller.idapbc.Kp": 1e4})
@@ -207,7 +207,7 @@ def test_stiff_motor_loop_approaches_the_dobs_nominal_rejection():
                                       "disturbance.tau_f": 10.0},
 ])
 def test_rest_point_matches_the_end_of_the_nonlinear_run(values):
-    # T-eq. 35 against the simulation after the transients (20 s, slowest pole about -2.8/s).
+    # T-eq. 33 against the simulation after the transients (20 s, slowest pole about -2.8/s).
     s = _base(**{"sim.T": 20.0, **values})
     rest = A.equilibrium(s)
     r = flexjoint.simulate(s).check()

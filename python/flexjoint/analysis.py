@@ -2,7 +2,7 @@
 
 The closed loop of a scenario (plant eq. 1, DOB filters T-eqs. 9-9b, link PD T-eq. 6, gravity
 feed-forward T-eq. 8, IDA-PBC law eq. 27 or T-eq. 15, inertia reduction eq. 2; the ISMC off)
-is linear except for gravity, so its linearisation at the rest point q* (T-eq. 35; q* = q_d
+is linear except for gravity, so its linearisation at the rest point q* (T-eq. 33; q* = q_d
 whenever the DOB is fed the command) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 30). Signals are deviations from
 the equilibrium the DOB settles to. ``docs/theory.md``, section "Linear analysis", derives it.
 
@@ -41,7 +41,7 @@ def _steady(scenario: Scenario, key: str) -> float:
 
 
 def equilibrium(scenario: Scenario) -> dict:
-    """The rest point of the closed loop (ISMC off) for the steady reference and disturbances (T-eq. 35).
+    """The rest point of the closed loop (ISMC off) for the steady reference and disturbances (T-eq. 33).
 
     At rest q' = th' = 0 and both DOB filters sit at their DC gain 1, so dhat = q - v, with
     v = th_d (command: th_c = q, hence q = q_d unless a feed-forward offsets th_c) or v = th
@@ -103,7 +103,7 @@ def equilibrium(scenario: Scenario) -> dict:
 
 
 def operating_point(scenario: Scenario) -> float:
-    """q*: the link angle of the closed loop's rest point (T-eq. 35), where gravity is linearised [rad]."""
+    """q*: the link angle of the closed loop's rest point (T-eq. 33), where gravity is linearised [rad]."""
     return equilibrium(scenario)["q"]
 
 
@@ -285,7 +285,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
 
 
 def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
-    """The closed loop linearised at its rest point (T-eq. 35: q_d when the DOB is fed the command), ISMC off (T-eq. 30).
+    """The closed loop linearised at its rest point (T-eq. 33: q_d when the DOB is fed the command), ISMC off (T-eq. 30).
 
     Parameters
     ----------
@@ -328,11 +328,11 @@ def motor_reference_loop(scenario: Scenario, discrete: bool = False) -> control.
 
 
 def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
-    """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free (T-eq. 33).
+    """DC gain th/th_d of the motor loop: with the link held at q*, and with the link free (T-eq. 34).
 
     Held: the motor law against the spring alone; for the paper's gains |K_p'|/(K + |K_f| + |K_p'|)
     = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 30). The DOB's
-    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 34).
+    nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 35).
     """
     rows, outs, states, extra, nx = _build(scenario, False, True)
     bal = outs["motor_balance"]
@@ -349,7 +349,7 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
 def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
     """e/tau_ext at ``omega`` if the motor tracked its reference exactly (th = th_d).
 
-    The DOB's design assumption (T-eq. 34): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
+    The DOB's design assumption (T-eq. 35): the link G(s) = (D s + K)/(M s^2 + D s + K + mgl cos q*)
     driven by th = u_b, with u_b (1 - Q) = th_c - Q G_n^-1 q and th_c = -(k_p + k_d s) q
     (deviations), so e/tau_ext = P_d/(1 + G C), C = (k_p + k_d s + Q G_n^-1)/(1 - Q),
     P_d = 1/(M s^2 + D s + K + mgl cos q*). Without the DOB, C = k_p + k_d s.
@@ -423,7 +423,7 @@ class Analysis:
                + f"; sampled at Ts = {s.get('sim.Ts'):g} s: spectral radius {self.discrete_radius:.9f} "
                + ("(stable)" if self.discrete_stable else "(UNSTABLE)")]
         r = self.rest
-        out.append(f"rest point (T-eq. 35): q = {r['q']:.7g} rad (static error e = {r['e']:.4g} rad), "
+        out.append(f"rest point (T-eq. 33): q = {r['q']:.7g} rad (static error e = {r['e']:.4g} rad), "
                    f"th = {r['th']:.7g} rad, th_d = {r['th_d']:.7g} rad, th - th_d = {r['th'] - r['th_d']:.5g} rad")
         out.append("closed-loop poles [1/s]:")
         for p in sorted(self.poles, key=lambda z: (z.real, z.imag)):
