@@ -23,7 +23,7 @@ use crate::control::{ControlOutput, Controller, ControllerConfig, MotorLaw, Swit
 use crate::error::ConfigError;
 use crate::friction::{Friction, MotorFriction, NoFriction};
 use crate::sensor::{Sense, Sensor, SensorParams};
-use crate::integrate::{rk4_step_staged, stage_times};
+use crate::integrate::stage_times;
 use crate::math::sin;
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, Prefix, State};
@@ -469,7 +469,7 @@ struct Lane {
     controller: Controller,
     sim: SimConfig,
     disturbances: Disturbances,
-    sensor: Option<Sensor>,
+    sensor: Option<alloc::boxed::Box<Sensor>>,
     friction: Option<Friction>,
     metrics: Metrics,
     x: State,
@@ -513,7 +513,7 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             controller,
             sim,
             disturbances: spec.disturbances,
-            sensor,
+            sensor: sensor.map(alloc::boxed::Box::new),
             friction: spec.friction_model(),
             metrics: Metrics::new(spec.window_start, sim.ts),
             x: sim.x0,
@@ -584,6 +584,11 @@ fn signal_value(signal: &Signal, shared: &[f64; MAX_TERMS], t: f64) -> f64 {
 }
 
 /// Runs a group of lanes of one shape to the end; false if cancelled.
+///
+/// Per period: each lane's controller and recorder; then the RK4 substeps stage by stage
+/// across the lanes, so that the independent chains of different runs (sine, divisions) overlap
+/// in the processor. Each lane performs exactly the operations of `sim::run_with` with
+/// `integrate::rk4_step_staged`, in the same order.
 fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
     let sim = lanes[0].sim;
     let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
@@ -596,9 +601,9 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
             return false;
         }
         let t = k as f64 * ts;
-        // Controller and recorder (sim::run, first half of a period).
+        // Controller and recorder (sim::run_with, first half of a period).
         for lane in lanes.iter_mut().filter(|l| l.alive) {
-            // sim::run_with: the ideal sensor is the identity.
+            // The ideal sensor is the identity.
             let y = match &mut lane.sensor {
                 None => lane.x,
                 Some(sensor) => sensor.measure(&lane.x),
@@ -612,8 +617,18 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
             lane.metrics.record(&Sample { k, t, x: &lane.x, out: &out });
             lane.out = out;
         }
-        // Plant: RK4 substeps (crate::integrate::rk4_step, same arithmetic), with the sines of
-        // the disturbances at the three stage times shared by the group.
+        if alive == 0 {
+            break;
+        }
+        // Plant: RK4 substeps with the sines of the disturbances shared by the group.
+        let mut idx = [0usize; LANES];
+        let mut n = 0;
+        for (i, lane) in lanes.iter().enumerate() {
+            if lane.alive {
+                idx[n] = i;
+                n += 1;
+            }
+        }
         for j in 0..substeps {
             let t_j = t + j as f64 * h;
             let times = stage_times(t_j, h);
@@ -627,31 +642,56 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
                     e_sin[s][i] = shared_term(term, times[s]);
                 }
             }
-            for lane in lanes.iter_mut().filter(|l| l.alive) {
+            let mut tau_f = [[0.0; 3]; LANES];
+            let mut tau_ext = [[0.0; 3]; LANES];
+            let mut x = [[0.0; 4]; LANES];
+            for a in 0..n {
+                let lane = &lanes[idx[a]];
                 let d = &lane.disturbances;
-                let tau_f = [0, 1, 2].map(|s| signal_value(&d.tau_f, &f_sin[s], times[s]));
-                let tau_ext = [0, 1, 2].map(|s| signal_value(&d.tau_ext, &e_sin[s], times[s]));
-                let (plant, tau_m) = (&lane.plant, lane.out.tau_m);
-                // Motor friction joins tau_f as in sim::run_with (NoFriction adds 0).
-                lane.x = match &lane.friction {
-                    None => rk4_step_staged(
-                        |s, xx| plant.derivative(xx, tau_m, tau_f[s] + NoFriction.torque(xx[3]), tau_ext[s]),
-                        &lane.x,
-                        h,
-                    ),
-                    Some(f) => rk4_step_staged(
-                        |s, xx| plant.derivative(xx, tau_m, tau_f[s] + f.torque(xx[3]), tau_ext[s]),
-                        &lane.x,
-                        h,
-                    ),
+                tau_f[a] = [0, 1, 2].map(|s| signal_value(&d.tau_f, &f_sin[s], times[s]));
+                tau_ext[a] = [0, 1, 2].map(|s| signal_value(&d.tau_ext, &e_sin[s], times[s]));
+                x[a] = lane.x;
+            }
+            // f(stage, x) of lane a: plant eq. 1 with motor friction joining tau_f as in
+            // sim::run_with (NoFriction adds 0).
+            let f = |a: usize, s: usize, xx: &State| -> State {
+                let lane = &lanes[idx[a]];
+                let friction = match &lane.friction {
+                    None => NoFriction.torque(xx[3]),
+                    Some(fr) => fr.torque(xx[3]),
                 };
+                lane.plant.derivative(xx, lane.out.tau_m, tau_f[a][s] + friction, tau_ext[a][s])
+            };
+            // integrate::rk4_step_staged, one stage at a time over the lanes.
+            let mut k1 = [[0.0; 4]; LANES];
+            let mut k2 = [[0.0; 4]; LANES];
+            let mut k3 = [[0.0; 4]; LANES];
+            let mut k4 = [[0.0; 4]; LANES];
+            for a in 0..n {
+                k1[a] = f(a, 0, &x[a]);
+            }
+            for a in 0..n {
+                k2[a] = f(a, 1, &axpy(&x[a], 0.5 * h, &k1[a]));
+            }
+            for a in 0..n {
+                k3[a] = f(a, 1, &axpy(&x[a], 0.5 * h, &k2[a]));
+            }
+            for a in 0..n {
+                k4[a] = f(a, 2, &axpy(&x[a], h, &k3[a]));
+            }
+            for a in 0..n {
+                let lane = &mut lanes[idx[a]];
+                let mut out = x[a];
+                for i in 0..4 {
+                    out[i] += h / 6.0 * (k1[a][i] + 2.0 * k2[a][i] + 2.0 * k3[a][i] + k4[a][i]);
+                }
+                lane.x = out;
             }
         }
         for lane in lanes.iter_mut().filter(|l| l.alive) {
             if let Some(i) = (0..4).find(|&i| !(lane.x[i].abs() <= lane.sim.max_abs)) {
-                let t_next = (k + 1) as f64 * ts;
                 let value = lane.x[i];
-                stop(lane, t_next, i, value, k + 1);
+                stop(lane, (k + 1) as f64 * ts, i, value, k + 1);
                 alive -= 1;
             }
         }
@@ -660,6 +700,16 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
         }
     }
     true
+}
+
+/// `x + a y` as in `integrate::rk4_step_staged`.
+#[inline(always)]
+fn axpy(x: &State, a: f64, y: &State) -> State {
+    let mut out = *x;
+    for i in 0..4 {
+        out[i] += a * y[i];
+    }
+    out
 }
 
 /// Runs one spec alone with any recorder (for the trajectories of chosen runs): the single-run
