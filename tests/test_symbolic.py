@@ -158,3 +158,32 @@ def test_q_gn_inv_factorisation(m):
     direct, factored = S.q_gn_inv(m)
     assert sp.simplify(direct - factored) == 0
     assert sp.simplify(direct.subs(S.s, 0)) == 1
+
+
+TABLE2 = {S.M: 0.441, S.D: 1.232, S.K: 100.0, S.B0: 0.11}
+
+
+def test_nominal_loop_with_the_printed_gains_is_stable_although_rd_is_indefinite():
+    # E4: eq. 18 proves nothing for r5 != 0, so check the (linear) nominal loop directly.
+    poles = S.nominal_poles(S.paper_gain_law(), {**TABLE2, S.Kp_prime: -10.0, S.Kd: -5.0, S.Kf: -5.0})
+    assert poles.real.max() < -2.9
+
+
+def test_eq27_as_printed_with_positive_kp_is_unstable():
+    # E5's sign error has teeth: with K_p > 0 (eq. 25) and r5 < 1/2 the common mode q = th gets
+    # positive feedback (1 - 2 r5) K_p and the nominal loop has a real unstable pole.
+    poles = S.nominal_poles(S.printed_law(), {**TABLE2, S.Kp: 9.524, S.r4: 515.04, S.r5: 0.025})
+    unstable = poles[poles.real > 0]
+    assert len(unstable) == 1 and abs(unstable[0].imag) < 1e-9 and unstable[0].real > 1.0
+    # The corrected law with the same design parameters is stable.
+    assert S.nominal_poles(S.matched_law(), {**TABLE2, S.Kp: 9.524, S.r4: 515.04, S.r5: 0.025}).real.max() < 0
+
+
+def test_corrected_law_with_r5_zero_is_stable_for_random_positive_gains():
+    # eq. 18 with R_d >= 0 (r5 = 0) and LaSalle: every such nominal loop is asymptotically stable.
+    rng = np.random.default_rng(11)
+    f = sp.lambdify((S.M, S.D, S.K, S.B0, S.Kp, S.r4), S.nominal_jacobian(S.matched_law()).subs(S.r5, 0), "numpy")
+    for _ in range(500):
+        a = np.array(f(rng.uniform(0.05, 3), rng.uniform(0.01, 5), rng.uniform(1, 500), rng.uniform(0.01, 1),
+                       rng.uniform(0.1, 100), rng.uniform(1e-3, 1e3)), dtype=float)
+        assert np.linalg.eigvals(a).real.max() < 0

@@ -251,6 +251,23 @@ def q_gn_inv(m: int):
     return direct, factored
 
 
+def nominal_jacobian(law):
+    """A of the nominal loop x' = F(x) + G u0(x) with th_d = 0 (eq. 16 when u0 = beta; T-eq. 16b).
+
+    The port-Hamiltonian model of eqs. 4-5: reduced motor, no gravity, no disturbance. It is
+    linear, so this Jacobian is the loop itself.
+    """
+    f = drift() + input_matrix() * law.subs(th_d, 0)
+    return f.jacobian(X)
+
+
+def nominal_poles(law, values: dict):
+    """Eigenvalues of :func:`nominal_jacobian` for numeric ``values`` (symbol -> number)."""
+    import numpy as np
+
+    return np.linalg.eigvals(np.array(nominal_jacobian(law).subs(values), dtype=float))
+
+
 @dataclass(frozen=True)
 class PaperGains:
     """What the printed gains K_p', K_d, K_f mean for the design parameters (T-eq. 16)."""
@@ -306,6 +323,11 @@ def report() -> str:
     g = paper_gains()
     show("printed gains under eq. 27 as printed", g.printed)
     show("printed gains under the corrected law", g.corrected)
+    table = {M: 0.441, D: 1.232, K: 100.0, B0: 0.11}
+    show("nominal loop poles, printed gains (T-eq. 16b)",
+         nominal_poles(paper_gain_law(), {**table, Kp_prime: -10.0, Kd: -5.0, Kf: -5.0}).round(4))
+    show("nominal loop poles, eq. 27 as printed with K_p > 0 (eq. 25), r5 = 0.025",
+         nominal_poles(printed_law(), {**table, Kp: g.corrected["Kp"], r4: g.printed["r4"], r5: g.printed["r5"]}).round(4))
     return "\n".join(lines)
 
 
