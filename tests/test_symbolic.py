@@ -187,3 +187,14 @@ def test_corrected_law_with_r5_zero_is_stable_for_random_positive_gains():
         a = np.array(f(rng.uniform(0.05, 3), rng.uniform(0.01, 5), rng.uniform(1, 500), rng.uniform(0.01, 1),
                        rng.uniform(0.1, 100), rng.uniform(1e-3, 1e3)), dtype=float)
         assert np.linalg.eigvals(a).real.max() < 0
+
+
+def test_corrected_law_with_r5_positive_was_stable_in_every_random_draw():
+    # No proof covers r5 > 0 (E4; the Hurwitz determinants have negative terms): this records
+    # the evidence docs/theory.md cites, over plants, K_p, r4 and r5 in [1e-3, 1e3].
+    rng = np.random.default_rng(12)
+    f = sp.lambdify((S.M, S.D, S.K, S.B0, S.Kp, S.r4, S.r5), S.nominal_jacobian(S.matched_law()), "numpy")
+    for _ in range(2000):
+        a = np.array(f(rng.uniform(0.05, 3), rng.uniform(0.01, 5), rng.uniform(1, 500), rng.uniform(0.01, 1),
+                       rng.uniform(0.1, 100), rng.uniform(0, 1e3), 10 ** rng.uniform(-3, 3)), dtype=float)
+        assert np.linalg.eigvals(a).real.max() < 0
