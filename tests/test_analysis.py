@@ -224,3 +224,10 @@ def test_static_offset_of_t_eq_32_and_the_baselines_static_error():
     # Without the DOB, g(q_d)/K feed-forward does not cover the motor's offset: a static error remains.
     nodob = A.equilibrium(flexjoint.load_scenario(PAPER / "ismc_nodob_none.toml"))
     assert nodob["e"] < -0.5
+
+
+def test_stability_is_not_monotone_in_the_motor_stiffness():
+    # docs/theory.md: T-eq. 15 with K_p = 10 and 1e4 is stable, K_p = 100 is not.
+    s = _base(**{"controller.idapbc.law": "matched"})
+    verdicts = {kp: A.analyze(s.with_values({"controller.idapbc.Kp": kp})).stable for kp in (10.0, 100.0, 1e4)}
+    assert verdicts == {10.0: True, 100.0: False, 1e4: True}
