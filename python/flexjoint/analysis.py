@@ -18,7 +18,7 @@ Two forms:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import control
@@ -150,6 +150,13 @@ def dob_filters_continuous(order: int, w: float, m: float, d: float, k: float):
     return _lag_chain(order, w), _series(_lag_chain(order - 1, w), section)
 
 
+def _as_matrices(a, b, c, d):
+    """(A, B, C, D) as 2-D arrays of shapes (n, n), (n, 1), (1, n), (1, 1)."""
+    n = len(b)
+    return (np.array(a, dtype=float).reshape(n, n), np.array(b, dtype=float).reshape(n, 1),
+            np.array(c, dtype=float).reshape(1, n), np.array([[float(d)]]))
+
+
 def _zoh(a: np.ndarray, b: np.ndarray, ts: float):
     """Ad = e^{A Ts}, Bd = int_0^Ts e^{A s} ds B from the augmented exponential (T-eq. 10)."""
     n, m = a.shape[0], b.shape[1]
@@ -160,20 +167,6 @@ def _zoh(a: np.ndarray, b: np.ndarray, ts: float):
 
 
 # --- the closed loop ------------------------------------------------------------------------
-
-@dataclass
-class _Loop:
-    """Linear expressions over z = [x, inputs] and the state update rows."""
-
-    nx: int
-    extra: list
-    rows: np.ndarray = field(default=None)
-
-    def unit(self, i):
-        v = np.zeros(self.nx + len(self.extra))
-        v[i] = 1.0
-        return v
-
 
 def physical_plant(scenario: Scenario) -> dict:
     """The plant the run integrates (M, mgl, K, D, B): ``plant`` with any ``mismatch`` factors applied."""
@@ -200,7 +193,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     p, mdl = physical_plant(scenario), data["model"]
     c = data["controller"]
     link, dob, ida = data["controller.link"], data["controller.dob"], data["controller.idapbc"]
-    b0, ts = c["B0"], data["sim"]["Ts"]
+    b0 = c["B0"]
     q_star = operating_point(scenario)
 
     if dob["enabled"]:
@@ -208,11 +201,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
             from .api import Controller
 
             f = Controller(scenario.with_values({"controller.ismc.enabled": False})).dob_filters()
-            qf = tuple(np.atleast_2d(np.array(v, dtype=float)) for v in f["Q"])
-            gf = tuple(np.atleast_2d(np.array(v, dtype=float)) for v in f["QGinv"])
-            qf = (qf[0].reshape(len(f["Q"][1]), -1), qf[1].reshape(-1, 1), qf[2].reshape(1, -1), qf[3].reshape(1, 1))
-            gf = (gf[0].reshape(len(f["QGinv"][1]), -1), gf[1].reshape(-1, 1), gf[2].reshape(1, -1),
-                  gf[3].reshape(1, 1))
+            qf, gf = (_as_matrices(*f[name]) for name in ("Q", "QGinv"))
         else:
             qf, gf = dob_filters_continuous(dob["order"], dob["cutoff"], mdl["M"], mdl["D"], mdl["K"])
         if abs(qf[3][0, 0]) > 0:
@@ -222,8 +211,13 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     nq, ng = qf[0].shape[0], gf[0].shape[0]
     nx = 4 + ng + nq
     extra = list(INPUTS) + (["th_d_in"] if break_motor_reference else [])
-    loop = _Loop(nx, extra)
-    u = loop.unit
+    width = nx + len(extra)
+
+    def u(i):  # the linear expression "z_i" over z = [states, inputs]
+        v = np.zeros(width)
+        v[i] = 1.0
+        return v
+
     qv, dqv, thv, dthv = (u(i) for i in range(4))
     qd, tf, te = u(nx), u(nx + 1), u(nx + 2)
     g_slots, q_slots = slice(4, 4 + ng), slice(4 + ng, nx)
@@ -263,7 +257,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
                    [p["K"] / p["B"], p["D"] / p["B"], -p["K"] / p["B"], -(p["D"] + scope["friction_slope"]) / p["B"]]])
     bp = np.array([[0, 0, 0], [0, 0, 1 / p["M"]], [0, 0, 0], [1 / p["B"], 1 / p["B"], 0]])  # tau_m, tau_f, tau_ext
     if discrete:
-        ap, bp = _zoh(ap, bp, ts)
+        ap, bp = _zoh(ap, bp, data["sim"]["Ts"])
     xp = np.vstack([qv, dqv, thv, dthv])
     rows = ap @ xp + np.outer(bp[:, 0], tau_m) + np.outer(bp[:, 1], tf) + np.outer(bp[:, 2], te)
     filt_rows = []
