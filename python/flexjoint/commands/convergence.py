@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..api import _as_scenario, simulate
+from ..chattering import CUTOFF_HZ, high_frequency_rms
 
 TS = (1e-3, 1e-4, 1e-5)
 SUBSTEPS = (1, 4)
@@ -50,6 +51,9 @@ def sweep(scenario) -> list[dict]:
             u_d = np.sign(r["u_d"][window])
             row["switch_rate"] = float(np.count_nonzero(np.diff(u_d)) / (window.sum() * ts)) if window.any() else math.nan
             row["band"] = chattering_band(s, ts) if s.get("controller.ismc.enabled") else math.nan
+            # Chattering above 50 Hz in the torque and in the link error (T-eq. 46).
+            row["hf_tau_m"] = high_frequency_rms(r["tau_m"][window], ts)
+            row["hf_e"] = high_frequency_rms(r.e[window], ts)
             rows.append(row)
     return rows
 
@@ -68,19 +72,22 @@ def report(scenarios) -> str:
            f"relative distance of a run's smooth metrics ({', '.join(METRICS[:5])}) to the finest run "
            f"(Ts = {TS[-1]:g} s, {SUBSTEPS[-1]} substeps). `band` is the discrete chattering band of "
            "T-eq. 18, Ts (d_max + |d|)/B0^2 with d = (B0/B) max|tau_f|; `switches/s` counts the sign changes "
-           "of u_d per second.", ""]
+           f"of u_d per second; the two `> {CUTOFF_HZ:g} Hz` columns are the RMS of tau_m and of e above "
+           f"{CUTOFF_HZ:g} Hz over the window (T-eq. 46), the chattering that reaches the motor and the link.", ""]
     for path in scenarios:
         s = _as_scenario(path)
         rows = sweep(s)
         ref = rows[-1]
         out += [f"## {s.name}", "", s.description, "",
-                "| Ts [s] | substeps | " + " | ".join(METRICS) + " | switches/s | band | max_sigma/band | rel. dist. |",
-                "|" + "---|" * (len(METRICS) + 6)]
+                "| Ts [s] | substeps | " + " | ".join(METRICS) + " | switches/s | band | max_sigma/band | "
+                "tau_m > 50 Hz [N m] | e > 50 Hz [rad] | rel. dist. |",
+                "|" + "---|" * (len(METRICS) + 8)]
         for r in rows:
             dist = max(_rel(r[k], ref[k]) for k in METRICS[:5])
             ratio = r["max_sigma"] / r["band"] if r["band"] == r["band"] else math.nan
             cells = [f"{r['Ts']:g}", str(r["substeps"])] + [f"{r[k]:.6g}" for k in METRICS] + [
-                f"{r['switch_rate']:.5g}", f"{r['band']:.4g}", f"{ratio:.4f}", f"{dist:.2e}"]
+                f"{r['switch_rate']:.5g}", f"{r['band']:.4g}", f"{ratio:.4f}", f"{r['hf_tau_m']:.4g}",
+                f"{r['hf_e']:.3g}", f"{dist:.2e}"]
             if r["diverged"]:
                 cells[-1] = "diverged"
             out.append("| " + " | ".join(cells) + " |")
@@ -108,6 +115,23 @@ def report(scenarios) -> str:
                        + " of the band; the total variation of tau_m scales as "
                        f"Ts^{tv:.3f}: the torque switches between the same two levels about once per period "
                        "whatever Ts, so its variation per second grows as 1/Ts.")
+            # What e has above the cut-off without any switching: the same scenario, ISMC off.
+            smooth = simulate(s.with_values({"controller.ismc.enabled": False, "sim.Ts": TS[-1],
+                                             "sim.substeps": SUBSTEPS[-1]}))
+            keep = smooth["t"] >= s.get("sim.metrics_from") - 0.5 * TS[-1]
+            floor = high_frequency_rms(smooth.e[keep], TS[-1])
+            above = [r for r in sig if r["hf_e"] > 5 * floor]
+            trend = ""
+            if len(above) >= 2:
+                hf = np.polyfit(np.log([r["Ts"] for r in above]), np.log([r["hf_e"] for r in above]), 1)[0]
+                trend = f"; where it stands clear of that level it scales as Ts^{hf:.2f}"
+            out.append(f"- Chattering in the link: the RMS of e above {CUTOFF_HZ:g} Hz is "
+                       + ", ".join(f"{r['hf_e']:.3g}" for r in sig) + " rad at Ts = "
+                       + ", ".join(f"{r['Ts']:g}" for r in sig) + f" s, that is "
+                       + ", ".join(f"{r['hf_e'] / floor:.3g}" for r in sig) + f" times the {floor:.2g} rad of the same "
+                       "scenario with the ISMC off (the smooth response's own content above the cut-off)"
+                       + trend + ". The torque's stays at " + ", ".join(f"{r['hf_tau_m']:.4g}" for r in sig)
+                       + " N m: the motor and link inertias filter the switching, more strongly the faster it is.")
         out.append("")
     return "\n".join(out)
 
