@@ -1,15 +1,89 @@
-"""`make bench`: wall time of the paper's proposed controller, both disturbances, Ts = 1e-4 s,
-T = 10 s (100,000 control steps), through the Python API with the full trajectory log."""
+"""`make bench`: one table, measured in one run, of what a step of the paper's closed loop costs.
+
+The closed loop throughout: proposed controller (DOB + IDA-PBC eq. 27 + ISMC), both
+disturbances, `scenarios/paper/proposed_both.toml`. Rows:
+
+- the flat reference loop (`benches/src/lib.rs`, one plain Rust function with the engine's
+  arithmetic, bit-identical to it) and the engine with a full trajectory log (fresh buffers,
+  as `flexjoint.simulate` allocates them; reused buffers) and with metrics only, Ts = 1e-4 s,
+  100,000 periods, interleaved round by round, medians (`target/release/flexjoint-bench`);
+- one controller step alone (Rust), and `flexjoint.Controller.step` called from Python;
+- `flexjoint.simulate` through the Python API with the result arrays (median wall per run);
+- `flexjoint.simulate_batch`: N = 10^4 runs of 10 s at Ts = 1e-3 s (10^8 scenario-steps), a
+  Monte Carlo over plant stiffness, DOB cut-off and matched-disturbance amplitude, on 1 and 2
+  threads, each in a fresh process that also reports its peak resident memory;
+- the peers (`benches/peers.py`): a per-step NumPy/Python loop of the same sampled-data loop,
+  SciPy `solve_ivp` on the continuous-time loop with a Python right-hand side, and the MuJoCo
+  plant backend with the controller called from Python — each timed on a short horizon and
+  scaled to 10 s, as the table says.
+
+Every cost is also given as a ratio to the flat loop's cost per control period.
+
+    .venv/bin/python benches/run.py [--quick]
+"""
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import platform
 import statistics
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import flexjoint
 
 ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = ROOT / "scenarios/paper/proposed_both.toml"
+sys.path.insert(0, str(ROOT / "benches"))
+
+BATCH_CHILD = r"""
+import json, resource, sys, time
+import numpy as np
+import flexjoint
+threads, n = int(sys.argv[1]), int(sys.argv[2])
+s = flexjoint.load_scenario(sys.argv[3]).with_values({"sim.Ts": 1e-3, "sim.T": 10.0})
+rng = np.random.default_rng(5)
+overrides = {"plant.K": rng.uniform(80.0, 120.0, n), "controller.dob.cutoff": rng.uniform(30.0, 70.0, n),
+             "disturbance.tau_f[0].amplitude": rng.uniform(50.0, 150.0, n)}
+flexjoint.simulate_batch(s, {k: v[:16] for k, v in overrides.items()}, threads=threads, progress=False)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0 = time.perf_counter()
+r = flexjoint.simulate_batch(s, overrides, threads=threads, progress=False)
+wall = time.perf_counter() - t0
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"wall": wall, "steps": r.scenario_steps(), "runs": len(r), "completed": r.n_completed,
+                  "diverged": int(r["diverged"].sum()), "rss_before_kib": before, "rss_peak_kib": peak}))
+"""
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = ""
+    try:
+        kib = int(Path("/proc/meminfo").read_text().split()[1])
+        mem = f", {kib / 2**20:.0f} GiB RAM"
+    except (OSError, ValueError, IndexError):
+        pass
+    return f"{cpu}, {os.cpu_count()} logical CPUs{mem}; {platform.system()} {platform.release()}, Python {platform.python_version()}"
+
+
+def rust_bench(rounds: int) -> dict:
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexjoint-bench", "--bin", "flexjoint-bench"],
+                   cwd=ROOT, check=True)
+    out = subprocess.run([str(ROOT / "target/release/flexjoint-bench"), str(rounds)], cwd=ROOT, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def time_runs(scenario, repeats: int = 15, log: bool = True) -> float:
@@ -23,11 +97,107 @@ def time_runs(scenario, repeats: int = 15, log: bool = True) -> float:
     return statistics.median(times)
 
 
+def controller_step_python(scenario, calls: int = 200_000) -> float:
+    """Cost of one `flexjoint.Controller.step` call from Python [s], median of 5 loops."""
+    ctrl = flexjoint.Controller(scenario)
+    step = ctrl.step
+    times = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for k in range(calls):
+            step(k * 1e-4, 0.98, 0.01, 1.05, -0.02)
+        times.append((time.perf_counter() - t0) / calls)
+    return statistics.median(times)
+
+
+def batch(threads: int, n: int) -> dict:
+    out = subprocess.run([sys.executable, "-c", BATCH_CHILD, str(threads), str(n), str(SCENARIO)],
+                         cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main() -> None:
-    scenario = flexjoint.load_scenario(ROOT / "scenarios/paper/proposed_both.toml")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer rounds and runs (a smoke test, not for the docs)")
+    args = parser.parse_args()
+    rounds, n_batch = (5, 1000) if args.quick else (21, 10_000)
+    scenario = flexjoint.load_scenario(SCENARIO)
+    steps = scenario.steps
+    rows = []
+
+    def row(name, value, per_step_s, note=""):
+        rows.append((name, value, per_step_s, note))
+
+    rust = rust_bench(rounds)
+    flat_s = rust["flat_ns"] * 1e-9
+    row("flat reference loop (Rust)", f"{rust['flat_ns'] * steps * 1e-6:.2f} ms/run", flat_s,
+        "yardstick; Ts = 1e-4 s, 100,000 periods")
+    row("engine, full log, fresh buffers", f"{rust['engine_log_ns'] * steps * 1e-6:.2f} ms/run",
+        rust["engine_log_ns"] * 1e-9, "13 columns allocated per run, as flexjoint.simulate does")
+    row("engine, full log, reused buffers", f"{rust['engine_log_reused_ns'] * steps * 1e-6:.2f} ms/run",
+        rust["engine_log_reused_ns"] * 1e-9, "target <= 1.10x")
+    row("engine, metrics only", f"{rust['engine_metrics_ns'] * steps * 1e-6:.2f} ms/run",
+        rust["engine_metrics_ns"] * 1e-9, "target <= 1.05x")
     wall = time_runs(scenario)
-    print(f"proposed controller, both disturbances, {scenario.steps} steps: "
-          f"median {wall * 1e3:.2f} ms per run, {wall / scenario.steps * 1e9:.0f} ns per control step")
+    row("flexjoint.simulate (Python API, result arrays)", f"{wall * 1e3:.2f} ms/run", wall / steps, "target < 30 ms/run")
+    row("controller step alone (Rust)", f"{rust['controller_step_ns']:.1f} ns", rust["controller_step_ns"] * 1e-9,
+        "no plant; target <= 100 ns")
+    py_step = controller_step_python(scenario)
+    row("flexjoint.Controller.step from Python", f"{py_step * 1e6:.2f} us/call", py_step, "per call, no plant")
+
+    b1, b2 = batch(1, n_batch), batch(2, n_batch)
+    for threads, b in ((1, b1), (2, b2)):
+        rate = b["steps"] / b["wall"]
+        row(f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}",
+            f"{rate / 1e6:.1f} M scenario-steps/s", 1.0 / rate,
+            f"{b['runs']} runs x 10 s at Ts = 1e-3 s in {b['wall']:.2f} s"
+            + (f"; {b1['wall'] / b2['wall']:.2f}x one thread" if threads > 1 else "")
+            + "; wall time per scenario-step")
+    mem = (b2["rss_peak_kib"] - b2["rss_before_kib"]) / 1024
+    rows.append((f"peak memory of that batch (2 threads)", f"{b2['rss_peak_kib'] / 1024:.0f} MiB", None,
+                 f"+{mem:.1f} MiB over the process before the batch, {mem * 2**20 / b2['runs']:.0f} B per run"))
+
+    import peers
+
+    short = 2_000
+    t0 = time.perf_counter()
+    peers.numpy_loop(scenario, short)
+    numpy_step = (time.perf_counter() - t0) / short
+    row("per-step NumPy/Python loop", f"{numpy_step * steps:.1f} s/run", numpy_step,
+        f"timed on {short} periods (0.2 s), scaled to 10 s")
+    w_a, _, _ = peers.solve_ivp_run(scenario, 0.5)
+    w_b, evals, _ = peers.solve_ivp_run(scenario, 1.5)
+    ivp_run = w_a + (w_b - w_a) / 1.0 * 9.5
+    row("SciPy solve_ivp (RK45, Python RHS)", f"{ivp_run:.0f} s/run", ivp_run / steps,
+        f"continuous-time loop; 0.5 s of it took {w_a:.1f} s, 1.5 s took {w_b:.1f} s ({evals} RHS calls); "
+        "10 s = first 0.5 s + 9.5 x the rate between")
+    try:
+        import mujoco  # noqa: F401
+
+        mj = scenario.with_values({"sim.backend": "mujoco", "sim.T": 0.5})
+        flexjoint.simulate(mj.with_values({"sim.T": 0.01}))
+        t0 = time.perf_counter()
+        flexjoint.simulate(mj)
+        mj_step = (time.perf_counter() - t0) / mj.steps
+        row("MuJoCo plant, controller from Python", f"{mj_step * steps:.2f} s/run", mj_step,
+            f"sim.backend = mujoco; timed on {mj.steps} periods (0.5 s), scaled to 10 s")
+    except ImportError:
+        rows.append(("MuJoCo plant, controller from Python", "n/a", None, "mujoco not installed"))
+
+    print(f"flexjoint bench — {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+    print(f"machine: {machine()}")
+    print(f"closed loop: {scenario.name} (proposed controller, both disturbances)\n")
+    print("| measurement | cost | per control period | x flat loop | note |")
+    print("|---|---|---|---|---|")
+    for name, value, per_step, note in rows:
+        if per_step is None:
+            print(f"| {name} | {value} | | | {note} |")
+            continue
+        per = f"{per_step * 1e9:,.1f} ns" if per_step < 1e-6 else f"{per_step * 1e6:,.2f} us"
+        print(f"| {name} | {value} | {per} | {per_step / flat_s:,.2f} | {note} |")
+    # The one-line summary of the Python API run, kept for scripts that read it.
+    print(f"\nproposed controller, both disturbances, {steps} steps: "
+          f"median {wall * 1e3:.2f} ms per run, {wall / steps * 1e9:.0f} ns per control step")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,8 @@
 //! `flexjoint-bench`: the Rust side of `make bench`. Times the flat reference loop and the
-//! engine (full trajectory log; metrics only) on the paper's closed loop, proposed controller,
-//! both disturbances, Ts = 1e-4 s, 100,000 periods, interleaved round by round so that the
-//! ratios compare like with like. Prints one JSON object (medians, ns per control period).
+//! engine (full trajectory log in a fresh or a reused buffer; metrics only) on the paper's
+//! closed loop, proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods,
+//! interleaved round by round so that the ratios compare like with like; then one controller
+//! step alone. Prints one JSON object (medians, ns per control period).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -23,7 +24,8 @@ fn main() {
     let setup = Setup::proposed_both(1e-4, 100_000);
     let flat = setup.flat();
     let steps = setup.sim.steps as f64;
-    let (mut t_flat, mut t_log, mut t_metrics) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut t_flat, mut t_log, mut t_metrics, mut t_reused) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut reused = (Metrics::new(setup.window_start, setup.sim.ts), TrajectoryLog::new(setup.sim.steps, 1));
     for round in 0..rounds + 1 {
         let t0 = Instant::now();
         if on("flat") {
@@ -48,18 +50,46 @@ fn main() {
             black_box(metrics.summary());
         }
         let metrics_s = t0.elapsed().as_secs_f64();
+
+        let t0 = Instant::now();
+        if on("reused") {
+            // The log's buffers kept from the previous run (capacity stays reserved).
+            let mut controller = Controller::new(black_box(&setup.controller)).unwrap();
+            reused.0 = Metrics::new(setup.window_start, setup.sim.ts);
+            for column in reused.1.columns.iter_mut() {
+                column.clear();
+            }
+            black_box(run(&setup.plant, &mut controller, &setup.sim, &setup.disturbances, &mut reused));
+            black_box(&reused);
+        }
+        let reused_s = t0.elapsed().as_secs_f64();
         if round > 0 {
             // round 0 warms caches and the allocator
             t_flat.push(flat_s);
             t_log.push(log_s);
             t_metrics.push(metrics_s);
+            t_reused.push(reused_s);
         }
     }
-    let (flat_s, log_s, metrics_s) = (median(t_flat), median(t_log), median(t_metrics));
+    let (flat_s, log_s, metrics_s, reused_s) = (median(t_flat), median(t_log), median(t_metrics), median(t_reused));
+    // One controller step alone (no plant), state evolving, measurement near the set point.
+    let mut controller = Controller::new(&setup.controller).unwrap();
+    let n_ctrl = 2_000_000;
+    let mut t_ctrl = Vec::new();
+    for _ in 0..7 {
+        let t0 = Instant::now();
+        for k in 0..n_ctrl {
+            let t = k as f64 * 1e-4;
+            black_box(controller.step(black_box(t), black_box(&[0.98, 0.01, 1.05, -0.02])));
+        }
+        t_ctrl.push(t0.elapsed().as_secs_f64() / n_ctrl as f64);
+    }
     println!(
-        "{{\"steps\": {steps}, \"rounds\": {rounds}, \"flat_ns\": {:.3}, \"engine_log_ns\": {:.3}, \"engine_metrics_ns\": {:.3}}}",
+        "{{\"steps\": {steps}, \"rounds\": {rounds}, \"flat_ns\": {:.3}, \"engine_log_ns\": {:.3}, \"engine_log_reused_ns\": {:.3}, \"engine_metrics_ns\": {:.3}, \"controller_step_ns\": {:.3}}}",
         flat_s / steps * 1e9,
         log_s / steps * 1e9,
-        metrics_s / steps * 1e9
+        reused_s / steps * 1e9,
+        metrics_s / steps * 1e9,
+        median(t_ctrl) * 1e9
     );
 }
