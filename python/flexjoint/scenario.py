@@ -35,7 +35,7 @@ class ScenarioError(ValueError):
 class Field:
     """One scenario key: its type, default (``REQUIRED`` if none), range check and meaning."""
 
-    kind: str  # "float", "int", "bool", "str", "signal"
+    kind: str  # "float", "int", "bool", "str", "signal", "vary"
     default: Any
     check: Callable[[Any], bool] = lambda v: True
     allowed: str = ""
