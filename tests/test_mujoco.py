@@ -106,3 +106,13 @@ def test_mujoco_backend_refuses_what_it_does_not_model():
         flexjoint.simulate(s.with_values({"sensor.noise_q": 1e-4}))
     with pytest.raises(flexjoint.ScenarioError, match="friction.coulomb"):
         flexjoint.simulate(s.with_values({"friction.coulomb": 1.0}))
+
+
+def test_mujoco_reset_on_bad_acceleration_is_reported_as_divergence():
+    # With a huge max_abs the states grow until MuJoCo meets an acceleration beyond mjMAXVAL and
+    # resets itself to the initial state; that must end the run as diverged, not restart it.
+    s = flexjoint.load_scenario(PAPER / "idapbc_none.toml").with_values(
+        {"controller.link.kp": 5.0, "sim.T": 10.0, "sim.max_abs": 1e300, "sim.backend": "mujoco"})
+    r = flexjoint.simulate(s)
+    assert r.diverged
+    assert np.isnan(r.divergence["value"]) or abs(r.divergence["value"]) > 1e6

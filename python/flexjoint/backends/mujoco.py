@@ -146,8 +146,14 @@ class MujocoPlant:
         self._mj.mj_forward(self.model, self.data)
 
     def state(self) -> np.ndarray:
-        """(q, q', th, th') now."""
+        """(q, q', th, th') now; NaN once MuJoCo has met a bad acceleration.
+
+        MuJoCo answers a non-finite or huge acceleration (beyond ``mjMAXVAL``) by resetting the
+        simulation to its initial state; NaN makes the loop report the divergence instead.
+        """
         d = self.data
+        if d.warning[self._mj.mjtWarning.mjWARN_BADQACC].number > 0:
+            return np.full(4, np.nan)
         return np.array([d.qpos[self._ql], d.qvel[self._link], d.qpos[self._qm], d.qvel[self._motor]])
 
     def advance(self, t: float, tau_m: float) -> None:
