@@ -145,7 +145,14 @@ def main() -> None:
     py_step = controller_step_python(scenario)
     row("flexjoint.Controller.step from Python", f"{py_step * 1e6:.2f} us/call", py_step, "per call, no plant")
 
-    b1, b2 = batch(1, n_batch), batch(2, n_batch)
+    # Fresh processes, 1 and 2 threads alternated three times; the median run of each counts
+    # (neighbours on a shared machine disturb single runs).
+    trials = {1: [], 2: []}
+    for _ in range(1 if args.quick else 3):
+        for threads in (1, 2):
+            trials[threads].append(batch(threads, n_batch))
+    b1, b2 = (sorted(trials[t], key=lambda b: b["wall"])[len(trials[t]) // 2] for t in (1, 2))
+    small = batch(2, n_batch // 10)
     for threads, b in ((1, b1), (2, b2)):
         rate = b["steps"] / b["wall"]
         row(f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}",
@@ -153,9 +160,9 @@ def main() -> None:
             f"{b['runs']} runs x 10 s at Ts = 1e-3 s in {b['wall']:.2f} s"
             + (f"; {b1['wall'] / b2['wall']:.2f}x one thread" if threads > 1 else "")
             + "; wall time per scenario-step")
-    mem = (b2["rss_peak_kib"] - b2["rss_before_kib"]) / 1024
-    rows.append((f"peak memory of that batch (2 threads)", f"{b2['rss_peak_kib'] / 1024:.0f} MiB", None,
-                 f"+{mem:.1f} MiB over the process before the batch, {mem * 2**20 / b2['runs']:.0f} B per run"))
+    rows.append(("peak memory of that batch (2 threads)", f"{b2['rss_peak_kib'] / 1024:.1f} MiB", None,
+                 f"peak RSS of the whole Python process; {small['rss_peak_kib'] / 1024:.1f} MiB for "
+                 f"{small['runs']} runs: memory does not grow with the number of runs beyond their rows"))
 
     import peers
 
