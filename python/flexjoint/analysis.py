@@ -1,10 +1,11 @@
-"""Linear analysis of the closed loop: linearisation at q_d, poles, margins, disturbance gains.
+"""Linear analysis of the closed loop: linearisation at its rest point, poles, margins, disturbance gains.
 
 The closed loop of a scenario (plant eq. 1, DOB filters T-eqs. 9-9b, link PD T-eq. 6, gravity
 feed-forward T-eq. 8, IDA-PBC law eq. 27 or T-eq. 15, inertia reduction eq. 2; the ISMC off)
 is linear except for gravity, so its linearisation at the rest point q* (T-eq. 33; q* = q_d
-whenever the DOB is fed the command) only replaces mgl sin q by mgl cos(q*) (q - q*) (T-eq. 30). Signals are deviations from
-the equilibrium the DOB settles to. ``docs/theory.md``, section "Linear analysis", derives it.
+whenever the DOB is fed the command) only replaces mgl sin q by mgl cos(q*) (q - q*)
+(T-eq. 30). Signals are deviations from that rest point. ``docs/theory.md``, section "Linear
+analysis", derives it.
 
 Two forms:
 
@@ -37,6 +38,7 @@ def reference_value(scenario: Scenario) -> float:
 
 
 def _steady(scenario: Scenario, key: str) -> float:
+    """The constant part of a signal (its constant and step terms)."""
     return float(sum(t["amplitude"] for t in scenario.get(key) if t["kind"] in ("constant", "step")))
 
 
@@ -279,7 +281,9 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
 
 
 def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
-    """The closed loop linearised at its rest point (T-eq. 33: q_d when the DOB is fed the command), ISMC off (T-eq. 30).
+    """The closed loop linearised at its rest point, ISMC off (T-eq. 30).
+
+    The rest point (T-eq. 33) is q_d itself when the DOB is fed the command.
 
     Parameters
     ----------
