@@ -21,6 +21,34 @@ fn main() {
     // For profiling one variant alone: `flexjoint-bench ROUNDS flat|log|metrics`.
     let only = std::env::args().nth(2).unwrap_or_default();
     let on = |name: &str| only.is_empty() || only == name;
+    if only == "batch" {
+        // Profiling aid: the batch engine alone, 2,000 runs of 10 s at Ts = 1e-3 s, plant.K varied.
+        let setup = Setup::proposed_both(1e-3, 10_000);
+        let base = flexjoint_core::batch::RunSpec {
+            plant: setup.plant,
+            controller: setup.controller,
+            sim: setup.sim,
+            disturbances: setup.disturbances,
+            window_start: setup.window_start,
+            sensor: flexjoint_core::sensor::SensorParams::IDEAL,
+            friction: None,
+        };
+        let k: Vec<f64> = (0..2000).map(|i| 80.0 + 0.02 * i as f64).collect();
+        let params = [flexjoint_core::batch::Param::parse("plant.K").unwrap()];
+        let columns = [k.as_slice()];
+        let source = flexjoint_core::batch::Overrides { base, params: &params, columns: &columns };
+        for threads in [1, 2] {
+            let mut best = f64::INFINITY;
+            for _ in 0..rounds {
+                let mut rows = vec![flexjoint_core::batch::RunRow::default(); k.len()];
+                let t0 = Instant::now();
+                flexjoint_core::batch::run_batch_threads(&source, &mut rows, &Default::default(), threads).unwrap();
+                best = best.min(t0.elapsed().as_secs_f64());
+            }
+            println!("batch {threads} thread(s): {:.1} ns per scenario-step (best of {rounds})", best / (k.len() as f64 * 1e4) * 1e9);
+        }
+        return;
+    }
     let setup = Setup::proposed_both(1e-4, 100_000);
     let flat = setup.flat();
     let steps = setup.sim.steps as f64;

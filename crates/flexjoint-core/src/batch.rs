@@ -31,7 +31,7 @@ use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
 use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
 
 /// Runs stepped together in one block.
-pub const LANES: usize = 8;
+pub const LANES: usize = 16;
 
 /// How often (in control periods) a block looks at the cancel flag.
 const CANCEL_CHECK: usize = 1024;
