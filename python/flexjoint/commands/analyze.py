@@ -1,6 +1,7 @@
 """Linear analysis of a scenario: closed-loop poles, margins at the motor reference, disturbance gains, Bode plots.
 
-The closed loop is linearised at q_d with the ISMC off (docs/theory.md, "Linear analysis").
+The closed loop is linearised at its rest point (q_d when the DOB is fed the command) with the
+ISMC off (docs/theory.md, "Linear analysis").
 An unstable linearisation is reported first and the command exits with status 1; with
 --simulate the nonlinear run (ISMC off) is then skipped, since its steady state would mean
 nothing.
