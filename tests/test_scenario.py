@@ -49,6 +49,8 @@ def test_unknown_keys_are_named(raw, key):
     ({"controller": {"dob": {"order": 2.0}}}, "controller.dob.order", "expected int"),
     ({"sim": {"substeps": True}}, "sim.substeps", "expected int"),
     ({"controller": {"ismc": {"enabled": 1}}}, "controller.ismc.enabled", "expected bool"),
+    ({"controller": {"idapbc": {"law": []}}}, "controller.idapbc.law", "expected str"),
+    ({"controller": {"dob": {"input": {"a": 1}}}}, "controller.dob.input", "expected str"),
     ({"disturbance": {"tau_f": "big"}}, "disturbance.tau_f", "expected a number or a list"),
 ])
 def test_wrong_types_are_named(raw, key, expected):

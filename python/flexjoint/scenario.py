@@ -285,7 +285,7 @@ def validate(raw: dict) -> dict:
         raise ScenarioError(f"scenario: expected a table, got {type(raw).__name__}")
     tables = _split_tables(raw)
     law = tables["controller.idapbc"].get("law", "paper")
-    if law in LAW_KEYS:
+    if isinstance(law, str) and law in LAW_KEYS:  # a law of the wrong type is reported by _table
         other = [k for k in tables["controller.idapbc"] if k in sum(LAW_KEYS.values(), ()) and k not in LAW_KEYS[law]]
         if other:
             raise ScenarioError(
@@ -350,7 +350,8 @@ class Scenario:
         idapbc = raw.get("controller", {}).get("idapbc", {})
         law = idapbc.get("law", "paper")
         for key in sum(LAW_KEYS.values(), ()):
-            if law in LAW_KEYS and key not in LAW_KEYS[law] and f"controller.idapbc.{key}" not in values:
+            if isinstance(law, str) and law in LAW_KEYS and key not in LAW_KEYS[law] \
+                    and f"controller.idapbc.{key}" not in values:
                 idapbc.pop(key, None)  # a change of law drops the other law's gains
         return Scenario(validate(raw), self.path)
 
