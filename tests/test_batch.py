@@ -216,3 +216,30 @@ def test_super_twisting_gains():
 def test_seed_beyond_2_53_is_refused_in_a_batch():
     with pytest.raises(ScenarioError, match=r"overrides\['sensor.seed'\]\[0\] = 9007199254740992: allowed values in a batch"):
         simulate_batch(realistic(), {"sensor.seed": np.array([2**53], dtype=np.int64)})
+
+
+def test_a_real_sigint_returns_the_rows_finished_so_far(tmp_path):
+    """Ctrl-C as the terminal sends it: SIGINT to a process running a long batch."""
+    import signal
+    import subprocess
+    import sys
+
+    script = tmp_path / "batch.py"
+    script.write_text(f"""
+import signal, sys
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import numpy as np, flexjoint
+s = flexjoint.load_scenario({str(PAPER / "proposed_both.toml")!r})
+def progress(done, total):
+    if done > 0:
+        print("running", flush=True)
+r = flexjoint.simulate_batch(s, {{"plant.K": np.linspace(80, 120, 4000)}}, threads=2, progress=progress)
+print("interrupted", r.interrupted, r.n_completed, flush=True)
+""")
+    child = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "running"
+    child.send_signal(signal.SIGINT)
+    out, _ = child.communicate(timeout=60)
+    assert child.returncode == 0
+    last = out.strip().splitlines()[-1].split()
+    assert last[:2] == ["interrupted", "True"] and 0 < int(last[2]) < 4000

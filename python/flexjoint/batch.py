@@ -263,36 +263,47 @@ def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:
     """Runs ``job`` in a worker thread (the core releases the GIL) while this thread reports
     progress and listens for Ctrl-C; returns the rows and whether the batch was interrupted."""
     box: dict = {}
+    finished = threading.Event()
 
     def work():
         try:
             box["rows"] = job.run(threads)
         except BaseException as e:  # noqa: BLE001 - handed to the caller below
             box["error"] = e
+        finally:
+            finished.set()
 
     worker = threading.Thread(target=work, name="flexjoint-batch", daemon=True)
     bar = _progress_bar(progress, total)
+    callback = callable(progress) and not isinstance(progress, bool)
     interrupted = False
     worker.start()
     try:
-        while worker.is_alive():
-            worker.join(0.05)
+        while not finished.wait(0.05):
             done = job.done()
-            if callable(progress) and not isinstance(progress, bool):
+            if callback:
                 progress(done, total)
             if bar is not None:
                 bar.update(done - bar.n)
     except KeyboardInterrupt:
         interrupted = True
         job.cancel()
-        worker.join()
+        # The runs in flight stop at their next check (within milliseconds); wait for them, so
+        # that the rows finished so far come back and no thread outlives the call.
+        while True:
+            try:
+                finished.wait()
+                break
+            except KeyboardInterrupt:
+                continue
     finally:
         if bar is not None:
             bar.update(job.done() - bar.n)
             bar.close()
+    worker.join()
     if "error" in box:
         raise box["error"]
-    if callable(progress) and not isinstance(progress, bool) and not interrupted:
+    if callback and not interrupted:
         progress(job.done(), total)
     rows = box["rows"]
     return rows, interrupted and not bool(np.all(rows["completed"]))
