@@ -121,6 +121,10 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
 ) -> SimOutcome {
     let h = config.ts / config.substeps as f64;
     let mut x = config.x0;
+    // The disturbances depend on time only: they are evaluated ahead, AHEAD substeps at a time,
+    // so that their sines run back to back instead of waiting on the state's chain. Same
+    // values (same function, same arguments), same results.
+    let mut ahead = Ahead::new(config, h);
     for k in 0..config.steps {
         let t = k as f64 * config.ts;
         let out = controller.step(t, &sensor.measure(&x));
@@ -128,12 +132,9 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
             return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
         }
         recorder.record(&Sample { k, t, x: &x, out: &out });
-        for j in 0..config.substeps {
-            let t_j = t + j as f64 * h;
+        for _ in 0..config.substeps {
             // Each disturbance once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
-            let times = stage_times(t_j, h);
-            let tau_f = times.map(|tt| disturbances.tau_f.value(tt));
-            let tau_ext = times.map(|tt| disturbances.tau_ext.value(tt));
+            let [tau_f, tau_ext] = ahead.next(disturbances);
             x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, tau_f[stage] + friction.torque(xx[3]), tau_ext[stage]), &x, h);
         }
         if let Some(i) = (0..4).find(|&i| !(x[i].abs() <= config.max_abs)) {
@@ -142,6 +143,49 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
         }
     }
     SimOutcome { steps: config.steps, divergence: None }
+}
+
+/// Substeps whose disturbances are evaluated in one go.
+const AHEAD: usize = 64;
+
+/// tau_f and tau_ext at the three RK4 stage times of the coming substeps, computed as the loop
+/// would: t = k Ts, t_j = t + j h, stage_times(t_j, h).
+struct Ahead {
+    values: [[[f64; 3]; 2]; AHEAD],
+    next: usize,
+    filled: usize,
+    k: usize,
+    j: usize,
+    ts: f64,
+    h: f64,
+    substeps: usize,
+}
+
+impl Ahead {
+    fn new(config: &SimConfig, h: f64) -> Self {
+        Ahead { values: [[[0.0; 3]; 2]; AHEAD], next: 0, filled: 0, k: 0, j: 0, ts: config.ts, h, substeps: config.substeps }
+    }
+
+    #[inline(always)]
+    fn next(&mut self, d: &Disturbances) -> [[f64; 3]; 2] {
+        if self.next == self.filled {
+            for slot in self.values.iter_mut() {
+                let t = self.k as f64 * self.ts;
+                let t_j = t + self.j as f64 * self.h;
+                let times = stage_times(t_j, self.h);
+                *slot = [times.map(|tt| d.tau_f.value(tt)), times.map(|tt| d.tau_ext.value(tt))];
+                self.j += 1;
+                if self.j == self.substeps {
+                    self.j = 0;
+                    self.k += 1;
+                }
+            }
+            self.next = 0;
+            self.filled = AHEAD;
+        }
+        self.next += 1;
+        self.values[self.next - 1]
+    }
 }
 
 /// Trajectory log kept in memory, every `decimate`-th period (std only). Capacity is reserved
