@@ -20,6 +20,7 @@ test: setup test-rust test-python
 
 test-rust:
 	cargo test -p flexjoint-core --release
+	cargo test -p flexjoint-bench --release --lib   # the flat reference loop is the engine, bit for bit
 
 test-python:
 	$(PY) -m pytest -q
