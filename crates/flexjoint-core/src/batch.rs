@@ -596,6 +596,10 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
     let tau_ext_terms = lanes[0].disturbances.tau_ext;
     let h = ts / substeps as f64;
     let mut alive = lanes.len();
+    // Per-substep work arrays, written before they are read (kept across periods).
+    let (mut tau_f, mut tau_ext) = ([[0.0; 3]; LANES], [[0.0; 3]; LANES]);
+    let mut x = [[0.0; 4]; LANES];
+    let (mut k1, mut k2, mut k3, mut k4) = ([[0.0; 4]; LANES], [[0.0; 4]; LANES], [[0.0; 4]; LANES], [[0.0; 4]; LANES]);
     for k in 0..steps {
         if k % CANCEL_CHECK == 0 && k > 0 && control.cancel.load(Ordering::Relaxed) {
             return false;
@@ -642,9 +646,6 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
                     e_sin[s][i] = shared_term(term, times[s]);
                 }
             }
-            let mut tau_f = [[0.0; 3]; LANES];
-            let mut tau_ext = [[0.0; 3]; LANES];
-            let mut x = [[0.0; 4]; LANES];
             for a in 0..n {
                 let lane = &lanes[idx[a]];
                 let d = &lane.disturbances;
@@ -663,10 +664,6 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
                 lane.plant.derivative(xx, lane.out.tau_m, tau_f[a][s] + friction, tau_ext[a][s])
             };
             // integrate::rk4_step_staged, one stage at a time over the lanes.
-            let mut k1 = [[0.0; 4]; LANES];
-            let mut k2 = [[0.0; 4]; LANES];
-            let mut k3 = [[0.0; 4]; LANES];
-            let mut k4 = [[0.0; 4]; LANES];
             for a in 0..n {
                 k1[a] = f(a, 0, &x[a]);
             }
