@@ -354,7 +354,8 @@ def simulate_batch(
         Parameter path -> one value per run, all arrays of the same length N, e.g.
         ``{"plant.K": Ks, "controller.dob.cutoff": ws, "disturbance.tau_f[0].amplitude": a}``.
         Every scalar number of the scenario can vary except the time grid (``sim.Ts``, ``sim.T``,
-        ``sim.substeps``); values are checked like scenario keys. Overriding ``plant.*`` changes
+        ``sim.substeps``; vary those with a list of scenarios); values are checked like scenario
+        keys. Overriding ``plant.*`` changes
         the true plant only; the controller's nominal ``model.*`` stays as the scenario sets it.
     threads : int, optional
         Worker threads (default: one per core). Results do not depend on it.
@@ -393,20 +394,21 @@ def simulate_batch(
     if decimate is not None and (not isinstance(decimate, (int, np.integer)) or decimate < 1):
         raise ValueError(f"decimate = {decimate!r}: allowed values are integers >= 1")
     start = time.perf_counter()
-    if client is not None:
-        rows, inputs, interrupted, scenarios = _run_on_client(client, scenario, overrides, chunk_size, progress, threads)
-    else:
-        job, inputs, scenarios = _make_job(scenario, overrides)
-        rows, interrupted = _run_local(job, threads or 0, progress, len(job))
-    _blank_unfinished(rows)
-    rows["divergence_signal"] = np.array(rows["divergence_signal"], dtype=object)
-    n = len(rows["completed"])
+    job, inputs, scenarios = _make_job(scenario, overrides)  # everything is checked here
+    n = len(job)
     for i in trajectories:
         if not 0 <= int(i) < n:
             raise IndexError(f"trajectories: run {i} does not exist; the batch has {n} runs")
+    if client is not None:
+        rows, interrupted = _run_on_client(client, job, inputs, scenarios, chunk_size, progress, threads)
+    else:
+        rows, interrupted = _run_local(job, threads or 0, progress, n)
+    _blank_unfinished(rows)
+    rows["divergence_signal"] = np.array(rows["divergence_signal"], dtype=object)
     columns = {**inputs, **rows}
     base = scenarios if not isinstance(scenarios, list) else None
-    traj = _trajectories(base, overrides, scenarios, [int(i) for i in trajectories], decimate)
+    wanted = [int(i) for i in trajectories if rows["completed"][int(i)]]  # not those a Ctrl-C stopped
+    traj = _trajectories(base, overrides, scenarios, wanted, decimate)
     return BatchResult(columns, list(inputs), traj, interrupted, time.perf_counter() - start)
 
 
@@ -433,13 +435,13 @@ def _run_chunk(scenario, overrides, threads):
     return job.run(threads)
 
 
-def _run_on_client(client, scenario, overrides, chunk_size, progress, threads):
-    """Splits the runs into chunks, one Dask task each, and gathers the rows in run order."""
+def _run_on_client(client, job, inputs, scenarios, chunk_size, progress, threads):
+    """Splits the runs of the (checked) ``job`` into chunks, one Dask task each, and gathers the
+    rows in run order; returns them and whether a Ctrl-C stopped the batch."""
     try:
         from distributed import as_completed
     except ImportError:
         raise ImportError("simulate_batch(client=...) needs Dask: pip install 'flexjoint[dask]'") from None
-    job, inputs, scenarios = _make_job(scenario, overrides)  # checks everything before sending work
     n = len(job)
     slots = max(1, sum(client.nthreads().values()))
     if chunk_size is None:
@@ -479,4 +481,4 @@ def _run_on_client(client, scenario, overrides, chunk_size, progress, threads):
             rows[name] = [v for part in parts for v in part[name]]
         else:
             rows[name] = np.concatenate([np.asarray(part[name]) for part in parts])
-    return rows, inputs, interrupted and len(results) < len(bounds), scenarios
+    return rows, interrupted and len(results) < len(bounds)
