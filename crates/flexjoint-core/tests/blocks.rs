@@ -1,9 +1,9 @@
 //! Each block's step against values computed by hand, and their composition.
 
-use flexjoint_core::control::{
-    DobInput, DobParams, GravityFeedForward, IdaPbc, InertiaReduction, Ismc, IsmcParams, LinkPd, MotorLaw, Switching,
-};
-use flexjoint_core::{Controller, ControllerConfig, PlantParams, Signal, Term, TermKind};
+mod common;
+
+use flexjoint_core::control::{GravityFeedForward, IdaPbc, InertiaReduction, Ismc, IsmcParams, LinkPd, MotorLaw, Switching};
+use flexjoint_core::{Controller, ControllerConfig, PlantParams};
 
 const P: PlantParams = PlantParams::PAPER;
 
@@ -75,19 +75,8 @@ fn gravity_feed_forward_is_spring_deflection() {
 }
 
 fn config(dob: bool, ismc: bool) -> ControllerConfig {
-    let step = Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
-    ControllerConfig {
-        ts: 1e-4,
-        model: P,
-        b0: 0.11,
-        reference: Signal::new("reference.q_d", &[step]).unwrap(),
-        link: LinkPd { kp: 1.0, kd: 0.2 },
-        dob: dob.then_some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-        gravity_ff: false,
-        motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-        ismc: ismc.then_some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-        tau_max: None,
-    }
+    let base = common::proposed(1e-4);
+    ControllerConfig { link: LinkPd { kp: 1.0, kd: 0.2 }, dob: base.dob.filter(|_| dob), ismc: base.ismc.filter(|_| ismc), ..base }
 }
 
 #[test]

@@ -1,9 +1,11 @@
 //! Sensor, friction and actuator models (T-eqs. 40-44), each against its definition.
 
-use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+mod common;
+
+use flexjoint_core::control::{IsmcParams, Switching};
 use flexjoint_core::friction::{Friction, MotorFriction};
 use flexjoint_core::sensor::{Sense, Sensor, SensorParams};
-use flexjoint_core::{Controller, ControllerConfig, PlantParams, Signal, Term, TermKind};
+use flexjoint_core::{Controller, ControllerConfig};
 
 fn sensor(noise_std: [f64; 4], counts_per_rev: u32, delay: usize, seed: u64) -> Sensor {
     Sensor::new(SensorParams { noise_std, counts_per_rev, delay, seed }).unwrap()
@@ -72,19 +74,7 @@ fn friction_is_viscous_plus_smoothed_coulomb() {
 }
 
 fn config(tau_max: f64) -> ControllerConfig {
-    let step = Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
-    ControllerConfig {
-        ts: 1e-3,
-        model: PlantParams::PAPER,
-        b0: 0.11,
-        reference: Signal::new("reference.q_d", &[step]).unwrap(),
-        link: LinkPd { kp: 1.0, kd: 0.3 },
-        dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-        gravity_ff: false,
-        motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-        ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-        tau_max: Some(tau_max),
-    }
+    ControllerConfig { ts: 1e-3, tau_max: Some(tau_max), ..common::proposed(1e-3) }
 }
 
 #[test]

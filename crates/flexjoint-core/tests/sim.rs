@@ -1,24 +1,22 @@
 //! The sampled-data loop: divergence guard, DOB estimate at steady state, metrics window.
 
-use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
-use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
+mod common;
+
+use flexjoint_core::control::{DobInput, DobParams, LinkPd, MotorLaw};
+use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, Signal, SimConfig, TermKind};
 
 fn constant(field: &'static str, amplitude: f64) -> Signal {
-    Signal::new(field, &[Term { kind: TermKind::Constant, amplitude, omega: 0.0, phase: 0.0, t0: 0.0 }]).unwrap()
+    common::signal(field, TermKind::Constant, amplitude)
 }
 
 fn config(model: PlantParams, input: DobInput, kp_prime: f64) -> ControllerConfig {
     ControllerConfig {
-        ts: 1e-3,
         model,
-        b0: 0.11,
         reference: constant("reference.q_d", 0.5),
         link: LinkPd { kp: 1.0, kd: 0.2 },
         dob: Some(DobParams { order: 2, cutoff: 50.0, input }),
-        gravity_ff: false,
         motor: MotorLaw::Paper { kp_prime, kd: -5.0, kf: -5.0 },
-        ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-        tau_max: None,
+        ..common::proposed(1e-3)
     }
 }
 
