@@ -422,13 +422,24 @@ pub struct BatchError {
     pub error: ConfigError,
 }
 
-/// Checks every run of `source` (building each controller once), in index order; returns the
-/// first bad run. The runs themselves are built again when they run.
+/// Checks every run of `source` (building each controller once); returns the bad run of lowest
+/// index (with `parallel`, on the global rayon pool). The runs themselves are built again when they run.
 pub fn validate(source: &(impl RunSource + ?Sized)) -> Result<(), BatchError> {
-    for run in 0..source.len() {
-        source.spec(run).and_then(|s| s.build()).map_err(|error| BatchError { run, error })?;
+    let check = |run: usize| source.spec(run).and_then(|s| s.build()).err().map(|error| BatchError { run, error });
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        // The first bad run by index, whatever the thread that finds it.
+        match (0..source.len()).into_par_iter().find_map_first(check) {
+            Some(error) => Err(error),
+            None => Ok(()),
+        }
     }
-    Ok(())
+    #[cfg(not(feature = "parallel"))]
+    match (0..source.len()).find_map(check) {
+        Some(error) => Err(error),
+        None => Ok(()),
+    }
 }
 
 /// Runs every run of `source` into `rows` (`rows.len() == source.len()`), on the current

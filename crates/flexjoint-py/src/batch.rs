@@ -50,8 +50,9 @@ pub struct BatchJob {
     control: Control,
 }
 
-fn checked(runs: Runs) -> PyResult<BatchJob> {
-    batch::validate(&runs).map_err(|e| PyValueError::new_err(format!("run {}: {}", e.run, e.error)))?;
+/// Checks every run (GIL released: this builds every controller once).
+fn checked(py: Python, runs: Runs) -> PyResult<BatchJob> {
+    py.allow_threads(|| batch::validate(&runs)).map_err(|e| PyValueError::new_err(format!("run {}: {}", e.run, e.error)))?;
     Ok(BatchJob { runs, control: Control::default() })
 }
 
@@ -60,7 +61,7 @@ impl BatchJob {
     /// A base scenario dict and, per overridden parameter path, a float64 array of one value
     /// per run (all arrays of one length; no arrays: a batch of one run).
     #[staticmethod]
-    fn from_overrides(scenario: &Bound<PyDict>, paths: Vec<String>, columns: Vec<PyReadonlyArray1<f64>>) -> PyResult<Self> {
+    fn from_overrides(py: Python, scenario: &Bound<PyDict>, paths: Vec<String>, columns: Vec<PyReadonlyArray1<f64>>) -> PyResult<Self> {
         guarded(|| {
             let base = spec(scenario)?;
             if paths.len() != columns.len() {
@@ -80,20 +81,20 @@ impl BatchJob {
                     c.len()
                 )));
             }
-            checked(Runs::Overrides { base, params, columns, len })
+            checked(py, Runs::Overrides { base, params, columns, len })
         })
     }
 
     /// One scenario dict per run.
     #[staticmethod]
-    fn from_list(scenarios: &Bound<PyList>) -> PyResult<Self> {
+    fn from_list(py: Python, scenarios: &Bound<PyList>) -> PyResult<Self> {
         guarded(|| {
             let mut specs = Vec::with_capacity(scenarios.len());
             for (i, s) in scenarios.iter().enumerate() {
                 let dict = s.downcast::<PyDict>().map_err(|_| PyValueError::new_err(format!("scenarios[{i}]: expected a dict")))?;
                 specs.push(spec(dict).map_err(|e| PyValueError::new_err(format!("run {i}: {e}")))?);
             }
-            checked(Runs::List(specs))
+            checked(py, Runs::List(specs))
         })
     }
 
