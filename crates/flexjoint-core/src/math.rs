@@ -43,3 +43,14 @@ pub fn tanh(x: f64) -> f64 {
 pub fn tanh(x: f64) -> f64 {
     libm::tanh(x)
 }
+
+#[cfg(feature = "std")]
+#[inline(always)]
+pub fn round(x: f64) -> f64 {
+    x.round()
+}
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+pub fn round(x: f64) -> f64 {
+    libm::round(x)
+}

@@ -88,7 +88,7 @@ impl Sensor {
         self.written += 1;
         if self.resolution > 0.0 {
             for i in [0, 2] {
-                y[i] = (y[i] / self.resolution).round() * self.resolution;
+                y[i] = crate::math::round(y[i] / self.resolution) * self.resolution;
             }
         }
         for (value, std) in y.iter_mut().zip(self.params.noise_std) {
