@@ -243,3 +243,13 @@ print("interrupted", r.interrupted, r.n_completed, flush=True)
     assert child.returncode == 0
     last = out.strip().splitlines()[-1].split()
     assert last[:2] == ["interrupted", "True"] and 0 < int(last[2]) < 4000
+
+
+def test_progress_bar_and_silence(capsys):
+    pytest.importorskip("tqdm")
+    s = base(T=0.3)
+    shown = simulate_batch(s, {"plant.K": [90.0, 110.0]}, progress=True)
+    assert "flexjoint batch" in capsys.readouterr().err
+    quiet = simulate_batch(s, {"plant.K": [90.0, 110.0]}, progress=False)
+    assert capsys.readouterr().err == ""
+    assert bits(shown["iae"]) == bits(quiet["iae"])
