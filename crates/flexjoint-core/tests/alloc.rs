@@ -5,7 +5,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+mod common;
+
+use flexjoint_core::control::{IsmcParams, Switching};
 use flexjoint_core::sensor::{Sensor, SensorParams};
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sim::{run_with, TrajectoryLog};
@@ -44,20 +46,9 @@ fn sine(field: &'static str, amplitude: f64) -> Signal {
     Signal::new(field, &[Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 }]).unwrap()
 }
 
-/// The paper's proposed controller (DOB + IDA-PBC eq. 27 + ISMC), q_d = 1 rad.
+/// The paper's proposed controller (DOB + IDA-PBC eq. 27 + ISMC), q_d = 1 rad, with a torque limit.
 fn proposed(ts: f64, switching: Switching) -> ControllerConfig {
-    ControllerConfig {
-        ts,
-        model: PlantParams::PAPER,
-        b0: 0.11,
-        reference: Signal::new("reference.q_d", &[Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 }]).unwrap(),
-        link: LinkPd { kp: 1.0, kd: 0.3 },
-        dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-        gravity_ff: false,
-        motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-        ismc: Some(IsmcParams { d_max: 110.0, switching }),
-        tau_max: Some(500.0),
-    }
+    ControllerConfig { ismc: Some(IsmcParams { d_max: 110.0, switching }), tau_max: Some(500.0), ..common::proposed(ts) }
 }
 
 fn both() -> Disturbances {

@@ -1,9 +1,10 @@
 //! Batch rows equal single runs bit for bit, for every block position and group shape.
 
 use flexjoint_core::batch::{run_batch, validate, Control, Overrides, Param, RunRow, RunSpec};
-use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+mod common;
+
 use flexjoint_core::sensor::SensorParams;
-use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
+use flexjoint_core::{run, Controller, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
 
 fn sine(field: &'static str, amplitude: f64, omega: f64) -> Signal {
     Signal::new(field, &[Term { kind: TermKind::Sine, amplitude, omega, phase: 0.0, t0: 0.0 }]).unwrap()
@@ -12,18 +13,7 @@ fn sine(field: &'static str, amplitude: f64, omega: f64) -> Signal {
 fn spec(ts: f64, steps: usize) -> RunSpec {
     RunSpec {
         plant: PlantParams::PAPER,
-        controller: ControllerConfig {
-            ts,
-            model: PlantParams::PAPER,
-            b0: 0.11,
-            reference: Signal::new("reference.q_d", &[Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 }]).unwrap(),
-            link: LinkPd { kp: 1.0, kd: 0.3 },
-            dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-            gravity_ff: false,
-            motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-            ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-            tau_max: None,
-        },
+        controller: common::proposed(ts),
         sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
         disturbances: Disturbances { tau_f: sine("disturbance.tau_f", 100.0, 5.0), tau_ext: sine("disturbance.tau_ext", 10.0, 5.0) },
         window_start: 0.5,
