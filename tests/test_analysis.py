@@ -169,11 +169,11 @@ def test_analyze_command_writes_bode_png(tmp_path, capsys):
 @pytest.mark.parametrize("ts", [1e-4, 1e-3])
 def test_ismc_chattering_band_of_t_eq_18(ts):
     # |sigma| <= Ts (d_max + |d|)/B0^2 with d = (B0/B) tau_f (E6), and the band is reached.
-    from flexjoint.commands.convergence import chattering_band
+    from flexjoint.claims import sliding_band
 
     s = flexjoint.load_scenario(PAPER / "proposed_matched.toml").with_values({"sim.Ts": ts, "sim.T": 4.0})
     r = flexjoint.simulate(s).check()
-    band = chattering_band(s, ts)
+    band = sliding_band(s)
     assert band == pytest.approx(ts * (110 + 0.11 / 0.55 * 100) / 0.11**2)
     assert 0.98 * band < r.metrics()["max_sigma"] <= band * 1.001
 

@@ -71,7 +71,7 @@ def test_motor_reference_is_smooth_but_offset(runs, law):
 
 def test_sigma_stays_in_the_chattering_band_with_and_without_dob(runs):
     r = runs["paper"]
-    band = claims.chattering_band(r["proposed_mismatched"])
+    band = claims.chattering_band(r["proposed_mismatched"].scenario)
     assert band == pytest.approx(2 * 1e-4 * 110 / 0.11**2)
     for name in ["proposed_matched", "proposed_mismatched", "ismc_nodob_mismatched"]:
         assert r[name].metrics()["max_sigma"] <= band

@@ -2,6 +2,8 @@
 
 import json
 
+import tomli_w
+
 from flexjoint.cli import main
 
 from conftest import PAPER
@@ -17,9 +19,7 @@ def test_simulate_writes_csv_plot_metrics(tmp_path, capsys):
 
 
 def test_diverging_scenario_exits_non_zero_with_when(tmp_path, write_toml, capsys):
-    text = "[controller.link]\nkd = 0.0\n[controller.dob]\norder = 1\ncutoff = 50.0\n[sim]\nT = 5.0\n"
-    assert UNSTABLE["controller"]["dob"]["cutoff"] == 50.0
-    code = main(["simulate", str(write_toml(text)), "--out", str(tmp_path)])
+    code = main(["simulate", str(write_toml(tomli_w.dumps(UNSTABLE))), "--out", str(tmp_path)])
     assert code == 2
     assert "diverged at t = " in capsys.readouterr().err
 

@@ -6,15 +6,7 @@ from pathlib import Path
 
 from . import _core
 from .result import SimulationResult
-from .scenario import MAX_LOG_SAMPLES, Scenario, ScenarioError, load_scenario
-
-
-def _as_scenario(scenario: Scenario | str | Path) -> Scenario:
-    if isinstance(scenario, Scenario):
-        return scenario
-    if isinstance(scenario, (str, Path)):
-        return load_scenario(scenario)
-    raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
+from .scenario import MAX_LOG_SAMPLES, Scenario, ScenarioError, as_scenario
 
 
 def _check_log_size(scenario: Scenario, log: bool) -> None:
@@ -40,7 +32,7 @@ def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationRes
     SimulationResult
         A diverged run returns normally with ``result.diverged`` set; call ``.check()`` to raise.
     """
-    scenario = _as_scenario(scenario)
+    scenario = as_scenario(scenario)
     _check_log_size(scenario, log)
     if scenario.get("sim.backend") != "builtin":  # a plant backend, docs/backends.md
         from .backends import simulate_with_backend
@@ -67,7 +59,7 @@ class Controller:
     """
 
     def __init__(self, scenario: Scenario | str | Path):
-        self.scenario = _as_scenario(scenario)
+        self.scenario = as_scenario(scenario)
         try:
             self._core = _core.CoreController(self.scenario.to_core())
         except ValueError as e:

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _core
 from .result import METRIC_DOCS
-from .scenario import _PLANT_KEYS, _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, load_scenario, validate
+from .scenario import _PLANT_KEYS, _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, as_scenario, validate
 
 #: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
 METRICS = tuple(METRIC_DOCS)
@@ -101,14 +101,6 @@ class BatchResult:
     def __repr__(self) -> str:
         state = f", interrupted after {self.n_completed} runs" if self.interrupted else ""
         return f"BatchResult({len(self)} runs, parameters {self.parameters}{state})"
-
-
-def _as_scenario(scenario) -> Scenario:
-    if isinstance(scenario, Scenario):
-        return scenario
-    if isinstance(scenario, (str, Path)):
-        return load_scenario(scenario)
-    raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
 
 
 def _override_field(scenario: Scenario, path: str):
@@ -215,7 +207,7 @@ def _make_job(scenario, overrides):
     if isinstance(scenario, (list, tuple)):
         if overrides:
             raise ScenarioError("overrides: give either a list of scenarios or one scenario with overrides")
-        scenarios = [_as_scenario(s) for s in scenario]
+        scenarios = [as_scenario(s) for s in scenario]
         if not scenarios:
             raise ScenarioError("scenarios: the list is empty; a batch needs at least one run")
         for i, s in enumerate(scenarios):
@@ -226,7 +218,7 @@ def _make_job(scenario, overrides):
             raise ScenarioError(f"scenarios: {e}") from None
         names = np.array([s.name for s in scenarios], dtype=object)
         return job, {"scenario": names}, scenarios
-    base = _as_scenario(scenario)
+    base = as_scenario(scenario)
     _check_builtin(base, "")
     paths, columns = _check_overrides(base, overrides or {})
     core_paths, core_columns = _core_columns(base, paths, columns)

@@ -45,7 +45,7 @@ def high_frequency_rms(x: np.ndarray, ts: float, cutoff_hz: float = CUTOFF_HZ) -
     return float(np.sqrt(np.sum(weight[above] * spectrum[above]) / n**2))
 
 
-def variants(ts: float, band: float) -> dict[str, dict]:
+def variants(band: float) -> dict[str, dict]:
     """The switching laws compared: sign, sat at 1, 5 and 20 chattering bands, super-twisting."""
     out = {"sign": {"controller.ismc.switching": "sign"}}
     for factor in (1, 5, 20):
@@ -60,15 +60,15 @@ def tradeoff(base: Scenario, ts_values=(1e-3, 1e-4)) -> list[dict]:
     name_of_base = base.name
     for ts in ts_values:
         at_ts = base.with_values({"sim.Ts": ts})
-        band = 2 * ts * at_ts.get("controller.ismc.d_max") / at_ts.get("controller.B0") ** 2
-        for name, values in variants(ts, band).items():
+        band = chattering_band(at_ts)
+        for name, values in variants(band).items():
             result = simulate(at_ts.with_values(values))
             mask = window(result)
             m = result.metrics()
             rows.append({
                 "scenario": name_of_base, "Ts": ts, "switching": name, "diverged": result.diverged,
                 "tv_tau_m": m["tv_tau_m"], "hf_rms_tau_m": high_frequency_rms(result["tau_m"][mask], ts),
-                "rms_e": m["rms_e"], "max_sigma": m["max_sigma"], "band": chattering_band(result),
+                "rms_e": m["rms_e"], "max_sigma": m["max_sigma"], "band": band,
             })
     return rows
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .result import SimulationResult
+from .scenario import Scenario
 
 HOLDS = "holds"
 CONDITIONS = "holds with conditions"
@@ -119,15 +120,23 @@ def _smooth_and_tracked(runs) -> Verdict:
     return Verdict("C3", CLAIMS["C3"], FAILS, f"{head}; RMS(th - th_d) = {rms:.3g} rad, std {spread:.3g} rad", numbers)
 
 
-def chattering_band(result: SimulationResult) -> float:
-    """2 Ts d_max / B0^2: how far sigma moves in two periods of full switching (T-eq. 18)."""
-    s = result.scenario
+def chattering_band(s: Scenario) -> float:
+    """2 Ts d_max / B0^2: how far sigma moves in two periods of full switching, whatever the
+    matched disturbance (the bound of T-eq. 18 the verdicts use)."""
     return 2 * s.get("sim.Ts") * s.get("controller.ismc.d_max") / s.get("controller.B0") ** 2
+
+
+def sliding_band(s: Scenario) -> float:
+    """T-eq. 18 for this scenario's matched disturbance: Ts (d_max + |d|)/B0^2 with
+    d = (B0/B) max|tau_f| (E6)."""
+    b0 = s.get("controller.B0")
+    d = b0 / s.get("model.B") * sum(abs(t["amplitude"]) for t in s.get("disturbance.tau_f"))
+    return s.get("sim.Ts") * (s.get("controller.ismc.d_max") + d) / b0**2
 
 
 def _sliding_near_zero(runs) -> Verdict:
     p, b = runs["proposed_mismatched"], runs["ismc_nodob_mismatched"]
-    band = chattering_band(p)
+    band = chattering_band(p.scenario)
     sp, sb = p.metrics()["max_sigma"], b.metrics()["max_sigma"]
     numbers = {"max_sigma": sp, "max_sigma_without_dob": sb, "band": band}
     reason = f"max|sigma| = {sp:.3g} with the DOB, {sb:.3g} without; chattering band {band:.3g}"

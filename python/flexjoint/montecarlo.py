@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .batch import BatchResult, scenario_for, simulate_batch
-from .scenario import Scenario, ScenarioError, load_scenario  # noqa: F401 (re-exported for reproduce)
+from .scenario import Scenario, ScenarioError
 
 #: Truncation of the normal distribution, in standard deviations.
 NORMAL_CLIP = 4.0

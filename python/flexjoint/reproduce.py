@@ -41,7 +41,7 @@ def run_all(scenario_dir: Path = SCENARIOS, law: str = "paper", progress=None) -
 
 def robustness_study(n: int = MC_RUNS, seed: int = MC_SEED, progress=None) -> dict:
     """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each)."""
-    return {label: montecarlo.montecarlo(montecarlo.load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
+    return {label: montecarlo.montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
                                          progress=progress)
             for label, name in STUDY.items()}
 
@@ -180,7 +180,3 @@ def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: in
             update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)
     progress(f"wrote {', '.join(p.name for p in figures)}, metrics.json, REPORT.md to {out}")
     return verdicts
-
-
-def _print(line: str) -> None:
-    print(line, file=sys.stderr, flush=True)

@@ -243,19 +243,16 @@ def _table(path: str, given: dict, schema: dict[str, Field]) -> dict:
     out = {}
     for key, spec in schema.items():
         where = f"{path}.{key}" if path else key
-        if key not in given:
-            if spec.default is REQUIRED:
-                raise ScenarioError(f"{where}: missing ({spec.doc or spec.allowed})")
+        if key not in given and spec.default is REQUIRED:
+            raise ScenarioError(f"{where}: missing ({spec.doc or spec.allowed})")
+        if key not in given and spec.kind != "signal":
             out[key] = spec.default
         elif spec.kind == "vary":
             out[key] = _vary(where, given[key])
         elif spec.kind == "signal":
-            out[key] = _signal(where, given[key], "step" if key == "q_d" else "constant")
+            out[key] = _signal(where, given.get(key, spec.default), "step" if key == "q_d" else "constant")
         else:
             out[key] = _check_value(where, spec, given[key])
-    for key, spec in schema.items():
-        if spec.kind == "signal" and key not in given:
-            out[key] = _signal(f"{path}.{key}", spec.default, "step" if key == "q_d" else "constant")
     return out
 
 
@@ -427,6 +424,15 @@ def load_scenario(path: str | Path) -> Scenario:
         return Scenario(validate(raw), path)
     except ScenarioError as e:
         raise ScenarioError(f"{path}: {e}") from None
+
+
+def as_scenario(scenario: "Scenario | str | Path") -> Scenario:
+    """A Scenario as it is, or the scenario file at a path."""
+    if isinstance(scenario, Scenario):
+        return scenario
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario)
+    raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
 
 
 def scenario_from_dict(raw: dict) -> Scenario:

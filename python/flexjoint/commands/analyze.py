@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis import analyze, bode_plots
-from ..api import _as_scenario, simulate
+from ..api import simulate
+from ..scenario import as_scenario
 
 
 def add_arguments(parser):
@@ -36,7 +37,7 @@ def steady_amplitude(result, omega: float, t_from: float) -> float:
 
 
 def run(args) -> int:
-    scenario = _as_scenario(args.scenario)
+    scenario = as_scenario(args.scenario)
     a = analyze(scenario)
     for line in a.lines():
         print(line)

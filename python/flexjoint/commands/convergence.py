@@ -14,8 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..api import _as_scenario, simulate
+from ..api import simulate
 from ..chattering import CUTOFF_HZ, high_frequency_rms
+from ..claims import sliding_band
+from ..scenario import as_scenario
 
 TS = (1e-3, 1e-4, 1e-5)
 SUBSTEPS = (1, 4)
@@ -31,13 +33,6 @@ def add_arguments(parser):
     parser.add_argument("--out", default=None, help="write the Markdown report here (e.g. docs/convergence.md)")
 
 
-def chattering_band(scenario, ts: float) -> float:
-    """T-eq. 18: the discrete sliding band Ts (d_max + |d|)/B0^2, d = (B0/B) max|tau_f| (E6)."""
-    b0, b = scenario.get("controller.B0"), scenario.get("model.B")
-    d = b0 / b * sum(abs(t["amplitude"]) for t in scenario.get("disturbance.tau_f"))
-    return ts * (scenario.get("controller.ismc.d_max") + d) / b0**2
-
-
 def sweep(scenario) -> list[dict]:
     """One row per (Ts, substeps): the metrics plus switching rate and the T-eq. 18 band."""
     rows = []
@@ -50,7 +45,7 @@ def sweep(scenario) -> list[dict]:
             window = r["t"] >= s.get("sim.metrics_from") - 0.5 * ts
             u_d = np.sign(r["u_d"][window])
             row["switch_rate"] = float(np.count_nonzero(np.diff(u_d)) / (window.sum() * ts)) if window.any() else math.nan
-            row["band"] = chattering_band(s, ts) if s.get("controller.ismc.enabled") else math.nan
+            row["band"] = sliding_band(s) if s.get("controller.ismc.enabled") else math.nan
             # Chattering above 50 Hz in the torque and in the link error (T-eq. 46).
             row["hf_tau_m"] = high_frequency_rms(r["tau_m"][window], ts)
             row["hf_e"] = high_frequency_rms(r.e[window], ts)
@@ -75,7 +70,7 @@ def report(scenarios) -> str:
            f"of u_d per second; the two `> {CUTOFF_HZ:g} Hz` columns are the RMS of tau_m and of e above "
            f"{CUTOFF_HZ:g} Hz over the window (T-eq. 46), the chattering that reaches the motor and the link.", ""]
     for path in scenarios:
-        s = _as_scenario(path)
+        s = as_scenario(path)
         rows = sweep(s)
         ref = rows[-1]
         out += [f"## {s.name}", "", s.description, "",
@@ -127,7 +122,7 @@ def report(scenarios) -> str:
                 trend = f"; where it stands clear of that level it scales as Ts^{hf:.2f}"
             out.append(f"- Chattering in the link: the RMS of e above {CUTOFF_HZ:g} Hz is "
                        + ", ".join(f"{r['hf_e']:.3g}" for r in sig) + " rad at Ts = "
-                       + ", ".join(f"{r['Ts']:g}" for r in sig) + f" s, that is "
+                       + ", ".join(f"{r['Ts']:g}" for r in sig) + " s, that is "
                        + ", ".join(f"{r['hf_e'] / floor:.3g}" for r in sig) + f" times the {floor:.2g} rad of the same "
                        "scenario with the ISMC off (the smooth response's own content above the cut-off)"
                        + trend + ". The torque's stays at " + ", ".join(f"{r['hf_tau_m']:.4g}" for r in sig)

@@ -35,7 +35,7 @@ def run(args) -> int:
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     histogram({scenario.name: result}, out / "histogram.png")
     print(summary_markdown({scenario.name: result}))
-    print(f"\nworst runs (replay with `flexjoint simulate FILE`):")
+    print("\nworst runs (replay with `flexjoint simulate FILE`):")
     for row in summary["worst_runs"]:
         status = "diverged" if row["diverged"] else f"RMS e = {row['rms_e']:.4g} rad"
         print(f"  run {row['run']}: {status}: {row['scenario']}")
