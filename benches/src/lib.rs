@@ -56,6 +56,7 @@ impl Setup {
         let MotorLaw::Paper { kp_prime, kd, kf } = self.controller.motor else { panic!("law paper") };
         let ismc = self.controller.ismc.expect("ISMC on");
         let [f, e] = [self.disturbances.tau_f.terms()[0], self.disturbances.tau_ext.terms()[0]];
+        assert!(f.omega == e.omega && f.phase == 0.0 && e.phase == 0.0 && f.t0 == 0.0 && e.t0 == 0.0, "one sine argument");
         let q_rest = q.rest(1.0).x;
         let qg_rest = qg.rest(1.0).x;
         FlatParams {
@@ -90,9 +91,8 @@ impl Setup {
             max_abs: self.sim.max_abs,
             window_start: self.window_start,
             f_amp: f.amplitude,
-            f_omega: f.omega,
             e_amp: e.amplitude,
-            e_omega: e.omega,
+            omega: f.omega,
         }
     }
 }
@@ -131,9 +131,9 @@ pub struct FlatParams {
     pub max_abs: f64,
     pub window_start: f64,
     pub f_amp: f64,
-    pub f_omega: f64,
     pub e_amp: f64,
-    pub e_omega: f64,
+    /// The sine argument's frequency, the same for both disturbances.
+    pub omega: f64,
 }
 
 /// What the flat loop returns: final state, periods run and the metrics of `Metrics::summary`
@@ -158,8 +158,9 @@ pub fn flat_loop(p: &FlatParams) -> FlatOut {
         (0u64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut prev: Option<(f64, f64)> = None;
     let deriv = |x: &[f64; 4], tau_m: f64, tt: f64| -> [f64; 4] {
-        let tau_f = p.f_amp * (p.f_omega * (tt - 0.0) + 0.0).sin();
-        let tau_ext = p.e_amp * (p.e_omega * (tt - 0.0) + 0.0).sin();
+        // Both disturbances have the same sine argument: one sine, two amplitudes.
+        let s = (p.omega * (tt - 0.0) + 0.0).sin();
+        let (tau_f, tau_ext) = (p.f_amp * s, p.e_amp * s);
         let tau = p.k * (x[2] - x[0]) + p.d * (x[3] - x[1]);
         [x[1], (tau + tau_ext - p.mgl * x[0].sin()) / p.m, x[3], (tau_m + tau_f - tau) / p.b]
     };

@@ -5,10 +5,10 @@
 //! whatever the source keeps (for overrides: one value per overridden parameter).
 //!
 //! Runs are stepped in lock-step blocks of up to [`LANES`] runs that share their time grid (Ts,
-//! substeps, horizon) and the time structure of their disturbances (kind, omega, phase and t0 of
-//! every term; amplitudes may differ). Within a block the sine of each disturbance term is
-//! evaluated once per RK4 stage time and shared by every run of the block. Every run performs
-//! exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`] recorder, in
+//! substeps, horizon) and the sine arguments of their disturbances (omega, phase and t0 of every
+//! sine term; amplitudes, constants and steps may differ). Within a block each distinct sine is
+//! evaluated once per RK4 stage time and shared by every run of the block (T-eq. 19). Every
+//! run performs exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`] recorder, in
 //! the same order, so a row is bit-identical to the single run's metrics, whatever the block it
 //! landed in and whatever the number of threads (blocks are fixed by run index, not by thread).
 //!
@@ -24,10 +24,10 @@ use crate::error::ConfigError;
 use crate::friction::{Friction, MotorFriction, NoFriction};
 use crate::sensor::{Sense, Sensor, SensorParams};
 use crate::integrate::stage_times;
-use crate::math::sin;
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, Prefix, State};
-use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
+use crate::signal::{Signal, Term, MAX_TERMS};
+use crate::disturbance::SharedSines;
 use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
 
 /// Runs stepped together in one block.
@@ -479,7 +479,7 @@ struct Lane {
     plant: PlantParams,
     controller: Controller,
     sim: SimConfig,
-    disturbances: Disturbances,
+    disturbances: SharedSines,
     sensor: Option<alloc::boxed::Box<Sensor>>,
     friction: Option<Friction>,
     metrics: Metrics,
@@ -491,22 +491,13 @@ struct Lane {
     stopped: Option<(Divergence, usize)>,
 }
 
-/// What the runs of one lock-step group must share.
+/// What the runs of one lock-step group must share: the time grid and the sine arguments of
+/// their disturbances (the sines are evaluated once for the group).
 fn same_shape(a: &Lane, b: &Lane) -> bool {
-    let terms_alike = |x: &Signal, y: &Signal| {
-        x.terms().len() == y.terms().len()
-            && x.terms().iter().zip(y.terms()).all(|(p, q)| {
-                p.kind == q.kind
-                    && p.t0.to_bits() == q.t0.to_bits()
-                    && (p.kind != TermKind::Sine
-                        || (p.omega.to_bits() == q.omega.to_bits() && p.phase.to_bits() == q.phase.to_bits()))
-            })
-    };
     a.sim.ts.to_bits() == b.sim.ts.to_bits()
         && a.sim.substeps == b.sim.substeps
         && a.sim.steps == b.sim.steps
-        && terms_alike(&a.disturbances.tau_f, &b.disturbances.tau_f)
-        && terms_alike(&a.disturbances.tau_ext, &b.disturbances.tau_ext)
+        && a.disturbances.same_sines(&b.disturbances)
 }
 
 fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRow], control: &Control) {
@@ -523,7 +514,7 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             plant,
             controller,
             sim,
-            disturbances: spec.disturbances,
+            disturbances: SharedSines::new(&spec.disturbances),
             sensor: sensor.map(alloc::boxed::Box::new),
             friction: spec.friction_model(),
             metrics: Metrics::new(spec.window_start, sim.ts),
@@ -568,32 +559,6 @@ fn stop(lane: &mut Lane, t: f64, signal: usize, value: f64, steps: usize) {
     lane.stopped = Some((Divergence { t, signal: SIGNAL_NAMES[signal], value }, steps));
 }
 
-/// The unit value of one term at `t`, shared by the lanes of a group: for a sine,
-/// sin(omega (t - t0) + phase) (the amplitude is each lane's); 0 before t0 and for other kinds.
-#[inline(always)]
-fn shared_term(term: &Term, t: f64) -> f64 {
-    match term.kind {
-        TermKind::Sine if t >= term.t0 => sin(term.omega * (t - term.t0) + term.phase),
-        _ => 0.0,
-    }
-}
-
-/// Signal value from the shared sines: the arithmetic of `Signal::value`, term by term.
-#[inline(always)]
-fn signal_value(signal: &Signal, shared: &[f64; MAX_TERMS], t: f64) -> f64 {
-    signal
-        .terms()
-        .iter()
-        .zip(shared.iter())
-        .map(|(term, s)| match term.kind {
-            TermKind::Constant => term.amplitude,
-            TermKind::Step if t >= term.t0 => term.amplitude,
-            TermKind::Sine if t >= term.t0 => term.amplitude * *s,
-            _ => 0.0,
-        })
-        .sum()
-}
-
 /// Runs a group of lanes of one shape to the end; false if cancelled.
 ///
 /// Per period: each lane's controller and recorder; then the RK4 substeps stage by stage
@@ -603,8 +568,6 @@ fn signal_value(signal: &Signal, shared: &[f64; MAX_TERMS], t: f64) -> f64 {
 fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
     let sim = lanes[0].sim;
     let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
-    let tau_f_terms = lanes[0].disturbances.tau_f;
-    let tau_ext_terms = lanes[0].disturbances.tau_ext;
     let h = ts / substeps as f64;
     let mut alive = lanes.len();
     // Per-substep work arrays, written before they are read (kept across periods).
@@ -644,35 +607,28 @@ fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
                 n += 1;
             }
         }
-        for j in 0..substeps {
-            let t_j = t + j as f64 * h;
-            let times = stage_times(t_j, h);
-            let mut f_sin = [[0.0; MAX_TERMS]; 3];
-            let mut e_sin = [[0.0; MAX_TERMS]; 3];
-            for s in 0..3 {
-                for (i, term) in tau_f_terms.terms().iter().enumerate() {
-                    f_sin[s][i] = shared_term(term, times[s]);
-                }
-                for (i, term) in tau_ext_terms.terms().iter().enumerate() {
-                    e_sin[s][i] = shared_term(term, times[s]);
-                }
-            }
+        // Substep j as in sim::run_with, counted in floating point.
+        let mut j = 0.0;
+        for _ in 0..substeps {
+            let times = stage_times(t + j * h, h);
+            j += 1.0;
+            let sines = times.map(|stage_t| lanes[0].disturbances.sines(stage_t));
             for a in 0..n {
                 let lane = &lanes[idx[a]];
-                let d = &lane.disturbances;
-                tau_f[a] = [0, 1, 2].map(|s| signal_value(&d.tau_f, &f_sin[s], times[s]));
-                tau_ext[a] = [0, 1, 2].map(|s| signal_value(&d.tau_ext, &e_sin[s], times[s]));
+                for s in 0..3 {
+                    [tau_f[a][s], tau_ext[a][s]] = lane.disturbances.values(&sines[s], times[s]);
+                }
                 x[a] = lane.x;
             }
             // f(stage, x) of lane a: plant eq. 1 with motor friction joining tau_f as in
             // sim::run_with (NoFriction adds 0).
             let f = |a: usize, s: usize, xx: &State| -> State {
                 let lane = &lanes[idx[a]];
-                let friction = match &lane.friction {
-                    None => NoFriction.torque(xx[3]),
-                    Some(fr) => fr.torque(xx[3]),
+                let tau_f = match &lane.friction {
+                    None => NoFriction.added_to(tau_f[a][s], xx[3]),
+                    Some(fr) => fr.added_to(tau_f[a][s], xx[3]),
                 };
-                lane.plant.derivative(xx, lane.out.tau_m, tau_f[a][s] + friction, tau_ext[a][s])
+                lane.plant.derivative(xx, lane.out.tau_m, tau_f, tau_ext[a][s])
             };
             // integrate::rk4_step_staged, one stage at a time over the lanes.
             for a in 0..n {

@@ -202,10 +202,10 @@ impl Discrete {
         }
     }
 
-    // The order as a constant, so the loops unroll; the operations and their order are those
-    // of the loops over `self.n`.
+    /// [`Discrete::output`] for a filter of order `N` (`N == self.n`): the order as a constant,
+    /// so the loops unroll; the operations and their order are those of the loops over `self.n`.
     #[inline(always)]
-    fn output_n<const N: usize>(&self, state: &FilterState, u: f64) -> f64 {
+    pub fn output_n<const N: usize>(&self, state: &FilterState, u: f64) -> f64 {
         let mut y = self.d * u;
         for i in 0..N {
             y += self.c[i] * state.x[i];
@@ -213,17 +213,18 @@ impl Discrete {
         y
     }
 
+    /// [`Discrete::advance`] for a filter of order `N` (`N == self.n`).
     #[inline(always)]
-    fn advance_n<const N: usize>(&self, state: &mut FilterState, u: f64) {
-        let mut next = [0.0; MAX_ORDER];
-        for i in 0..N {
+    pub fn advance_n<const N: usize>(&self, state: &mut FilterState, u: f64) {
+        let mut next = [0.0; N];
+        for (i, value) in next.iter_mut().enumerate() {
             let mut acc = self.b[i] * u;
             for j in 0..N {
                 acc += self.a[i][j] * state.x[j];
             }
-            next[i] = acc;
+            *value = acc;
         }
-        state.x = next;
+        state.x[..N].copy_from_slice(&next);
     }
 }
 

@@ -6,6 +6,12 @@ use crate::error::{non_negative, positive, ConfigError};
 /// Friction torque on the motor as a function of its speed.
 pub trait MotorFriction {
     fn torque(&self, dth: f64) -> f64;
+
+    /// The matched torque with the friction added: tau_f + torque(dth).
+    #[inline(always)]
+    fn added_to(&self, tau_f: f64, dth: f64) -> f64 {
+        tau_f + self.torque(dth)
+    }
 }
 
 /// No friction (the paper's plant).
@@ -16,6 +22,12 @@ impl MotorFriction for NoFriction {
     #[inline(always)]
     fn torque(&self, _dth: f64) -> f64 {
         0.0
+    }
+
+    /// tau_f itself: nothing is added (not even 0.0, which would turn -0.0 into +0.0).
+    #[inline(always)]
+    fn added_to(&self, tau_f: f64, _dth: f64) -> f64 {
+        tau_f
     }
 }
 

@@ -13,6 +13,7 @@
 #[cfg(feature = "std")]
 pub mod batch;
 pub mod control;
+pub mod disturbance;
 pub mod error;
 pub mod filter;
 pub mod friction;

@@ -99,15 +99,23 @@ impl Signal {
         &self.terms[..self.len]
     }
 
-    /// Value at time `t`.
+    /// Value at time `t`: the terms summed in order, from -0.0 (the neutral element of
+    /// addition, so a single term's value comes out bit for bit).
     #[inline(always)]
     pub fn value(&self, t: f64) -> f64 {
-        self.terms().iter().map(|term| term.value(t)).sum()
+        if self.len == 1 {
+            // The usual single term without the loop: -0.0 + v is v.
+            return self.terms[0].value(t);
+        }
+        self.terms().iter().fold(-0.0, |sum, term| sum + term.value(t))
     }
 
-    /// Time derivative at `t` (steps contribute 0).
+    /// Time derivative at `t` (steps contribute 0), summed as [`Signal::value`].
     #[inline(always)]
     pub fn derivative(&self, t: f64) -> f64 {
-        self.terms().iter().map(|term| term.derivative(t)).sum()
+        if self.len == 1 {
+            return self.terms[0].derivative(t);
+        }
+        self.terms().iter().fold(-0.0, |sum, term| sum + term.derivative(t))
     }
 }

@@ -6,12 +6,13 @@
 //! run and is reported as a [`Divergence`].
 
 use crate::control::{ControlOutput, Controller};
+pub use crate::disturbance::Disturbances;
+use crate::disturbance::{Disturb, Form, SharedSines};
 use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_staged, stage_times};
 use crate::plant::{PlantParams, State};
-use crate::signal::Signal;
 
 /// Loop settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -43,15 +44,6 @@ impl SimConfig {
         positive("sim.max_abs", self.max_abs)?;
         Ok(self)
     }
-}
-
-/// The disturbance torques of eq. 1.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Disturbances {
-    /// Matched (motor-side) disturbance tau_f(t) [N m].
-    pub tau_f: Signal,
-    /// Mismatched (link-side) disturbance tau_ext(t) [N m].
-    pub tau_ext: Signal,
 }
 
 /// One control period as the recorder sees it.
@@ -119,12 +111,34 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
     friction: &F,
     recorder: &mut R,
 ) -> SimOutcome {
+    let shared = SharedSines::new(disturbances);
+    let parts = Parts { plant, config, sensor, friction };
+    match shared.form() {
+        Form::Quiet(d) => run_loop(parts, controller, &d, recorder),
+        Form::OneSine(d) => run_loop(parts, controller, &d, recorder),
+        Form::General(d) => run_loop(parts, controller, d, recorder),
+    }
+}
+
+/// What a run reads besides the controller, the disturbances and the recorder.
+struct Parts<'a, S, F> {
+    plant: &'a PlantParams,
+    config: &'a SimConfig,
+    sensor: &'a mut S,
+    friction: &'a F,
+}
+
+/// The loop of [`run_with`], compiled for each form of the disturbances.
+#[inline(always)]
+fn run_loop<S: Sense, F: MotorFriction, D: Disturb, R: Recorder>(
+    parts: Parts<S, F>,
+    controller: &mut Controller,
+    disturbances: &D,
+    recorder: &mut R,
+) -> SimOutcome {
+    let Parts { plant, config, sensor, friction } = parts;
     let h = config.ts / config.substeps as f64;
     let mut x = config.x0;
-    // The disturbances depend on time only: they are evaluated ahead, AHEAD substeps at a time,
-    // so that their sines run back to back instead of waiting on the state's chain. Same
-    // values (same function, same arguments), same results.
-    let mut ahead = Ahead::new(config, h);
     for k in 0..config.steps {
         let t = k as f64 * config.ts;
         let out = controller.step(t, &sensor.measure(&x));
@@ -132,60 +146,20 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
             return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
         }
         recorder.record(&Sample { k, t, x: &x, out: &out });
+        // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
+        let mut j = 0.0;
         for _ in 0..config.substeps {
-            // Each disturbance once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
-            let [tau_f, tau_ext] = ahead.next(disturbances);
-            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, tau_f[stage] + friction.torque(xx[3]), tau_ext[stage]), &x, h);
+            // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
+            let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
+            j += 1.0;
+            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
         }
-        if let Some(i) = (0..4).find(|&i| !(x[i].abs() <= config.max_abs)) {
+        if let Some(i) = x.iter().position(|v| !(v.abs() <= config.max_abs)) {
             let t_next = (k + 1) as f64 * config.ts;
             return SimOutcome { steps: k + 1, divergence: Some(Divergence { t: t_next, signal: STATE_NAMES[i], value: x[i] }) };
         }
     }
     SimOutcome { steps: config.steps, divergence: None }
-}
-
-/// Substeps whose disturbances are evaluated in one go.
-const AHEAD: usize = 64;
-
-/// tau_f and tau_ext at the three RK4 stage times of the coming substeps, computed as the loop
-/// would: t = k Ts, t_j = t + j h, stage_times(t_j, h).
-struct Ahead {
-    values: [[[f64; 3]; 2]; AHEAD],
-    next: usize,
-    filled: usize,
-    k: usize,
-    j: usize,
-    ts: f64,
-    h: f64,
-    substeps: usize,
-}
-
-impl Ahead {
-    fn new(config: &SimConfig, h: f64) -> Self {
-        Ahead { values: [[[0.0; 3]; 2]; AHEAD], next: 0, filled: 0, k: 0, j: 0, ts: config.ts, h, substeps: config.substeps }
-    }
-
-    #[inline(always)]
-    fn next(&mut self, d: &Disturbances) -> [[f64; 3]; 2] {
-        if self.next == self.filled {
-            for slot in self.values.iter_mut() {
-                let t = self.k as f64 * self.ts;
-                let t_j = t + self.j as f64 * self.h;
-                let times = stage_times(t_j, self.h);
-                *slot = [times.map(|tt| d.tau_f.value(tt)), times.map(|tt| d.tau_ext.value(tt))];
-                self.j += 1;
-                if self.j == self.substeps {
-                    self.j = 0;
-                    self.k += 1;
-                }
-            }
-            self.next = 0;
-            self.filled = AHEAD;
-        }
-        self.next += 1;
-        self.values[self.next - 1]
-    }
 }
 
 /// Trajectory log kept in memory, every `decimate`-th period (std only). Capacity is reserved

@@ -80,6 +80,33 @@ fn mixed_shapes_and_divergence() {
 }
 
 #[test]
+fn many_term_disturbances_equal_single_runs() {
+    // Constants, steps and two sine arguments, one of them in both signals (T-eq. 19): the
+    // general evaluation, shared across runs whose amplitudes and step levels differ.
+    let terms = |amp: f64, step: f64| {
+        [
+            Term { kind: TermKind::Constant, amplitude: 2.0, omega: 0.0, phase: 0.0, t0: 0.0 },
+            Term { kind: TermKind::Sine, amplitude: amp, omega: 5.0, phase: 0.0, t0: 0.0 },
+            Term { kind: TermKind::Step, amplitude: step, omega: 0.0, phase: 0.0, t0: 0.4 },
+            Term { kind: TermKind::Sine, amplitude: 3.0, omega: 40.0, phase: 1.0, t0: 0.25 },
+        ]
+    };
+    let specs: Vec<RunSpec> = (0..21)
+        .map(|i| {
+            let mut s = spec(1e-3, 1200);
+            s.disturbances.tau_f = Signal::new("disturbance.tau_f", &terms(50.0 + 5.0 * i as f64, -1.0 * i as f64)).unwrap();
+            s
+        })
+        .collect();
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(&specs, &mut rows, &Control::default());
+    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
+        let (m, steps) = single(s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
+    }
+}
+
+#[test]
 fn bad_overrides_are_reported_with_their_run() {
     let base = spec(1e-3, 100);
     let params = [Param::parse("plant.K").unwrap()];

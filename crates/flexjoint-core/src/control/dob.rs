@@ -89,15 +89,29 @@ impl Dob {
             self.q_gn_inv_state = self.q_gn_inv.rest(q);
             self.started = true;
         }
+        // One dispatch on the order m per period; Q G_n^-1 has order m + 1.
+        match self.q.n {
+            1 => self.step_n::<1, 2>(th_c, q, th),
+            2 => self.step_n::<2, 3>(th_c, q, th),
+            3 => self.step_n::<3, 4>(th_c, q, th),
+            4 => self.step_n::<4, 5>(th_c, q, th),
+            5 => self.step_n::<5, 6>(th_c, q, th),
+            _ => self.step_n::<6, 7>(th_c, q, th),
+        }
+    }
+
+    /// [`Dob::step`] for Q of order `M` and Q G_n^-1 of order `G` = M + 1.
+    #[inline(always)]
+    fn step_n<const M: usize, const G: usize>(&mut self, th_c: f64, q: f64, th: f64) -> (f64, f64) {
         // Q is strictly proper (D = 0): its output does not depend on this period's u_b.
-        let dhat = self.q_gn_inv.output(&self.q_gn_inv_state, q) - self.q.output(&self.q_state, 0.0);
+        let dhat = self.q_gn_inv.output_n::<G>(&self.q_gn_inv_state, q) - self.q.output_n::<M>(&self.q_state, 0.0);
         let u_b = th_c - dhat;
         let v = match self.input {
             DobInput::Command => u_b,
             DobInput::Measured => th,
         };
-        self.q_gn_inv.advance(&mut self.q_gn_inv_state, q);
-        self.q.advance(&mut self.q_state, v);
+        self.q_gn_inv.advance_n::<G>(&mut self.q_gn_inv_state, q);
+        self.q.advance_n::<M>(&mut self.q_state, v);
         (u_b, dhat)
     }
 }

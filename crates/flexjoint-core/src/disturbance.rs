@@ -1,0 +1,242 @@
+//! The disturbance torques of eq. 1, and their evaluation in the loop with every distinct sine
+//! computed once per time.
+//!
+//! The loop needs both disturbances at every RK4 stage time, and the sine is most of their
+//! cost. Terms of either signal that share a sine argument omega (t - t0) + phase (the paper's
+//! tau_f = 100 sin 5t and tau_ext = 10 sin 5t do) share one evaluation of it, which each
+//! signal then scales by its own amplitude.
+
+use crate::math::sin;
+use crate::signal::{Signal, TermKind, MAX_TERMS};
+
+/// The disturbance torques of eq. 1.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Disturbances {
+    /// Matched (motor-side) disturbance tau_f(t) [N m].
+    pub tau_f: Signal,
+    /// Mismatched (link-side) disturbance tau_ext(t) [N m].
+    pub tau_ext: Signal,
+}
+
+/// Most distinct sine arguments: every term of both signals.
+pub const MAX_SINES: usize = 2 * MAX_TERMS;
+
+/// One distinct sine argument omega (t - t0) + phase, and the amplitude it has in tau_f
+/// (index 0) and tau_ext (index 1): the sum of the amplitudes of that signal's terms with this
+/// argument. A signal without such a term has `present` false and gets nothing added, not even
+/// a zero (which would turn the empty sum -0.0 into +0.0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Carrier {
+    omega: f64,
+    t0: f64,
+    phase: f64,
+    amplitude: [f64; 2],
+    present: [bool; 2],
+}
+
+/// A constant or step term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Level {
+    /// Start time; -inf for a constant.
+    t0: f64,
+    amplitude: f64,
+}
+
+/// The sines of one time, indexed by carrier (0 before a carrier's t0).
+pub type Sines = [f64; MAX_SINES];
+
+/// [`Disturbances`] prepared for evaluation at many times (T-eq. 19): each signal is its
+/// constant and step terms, summed in order from -0.0, then, for each distinct sine argument in
+/// order of first appearance, that sine times the signal's summed amplitude on it. For signals
+/// whose sine terms all differ in argument this is [`Signal::value`] up to the order of the
+/// sum; for the usual one sine term per signal it is bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SharedSines {
+    carriers: [Carrier; MAX_SINES],
+    n_carriers: usize,
+    /// Constant and step terms of tau_f (index 0) and tau_ext (index 1).
+    levels: [[Level; MAX_TERMS]; 2],
+    n_levels: [usize; 2],
+}
+
+impl SharedSines {
+    pub fn new(d: &Disturbances) -> Self {
+        let mut out = SharedSines {
+            carriers: [Carrier { omega: 0.0, t0: 0.0, phase: 0.0, amplitude: [0.0; 2], present: [false; 2] }; MAX_SINES],
+            n_carriers: 0,
+            levels: [[Level { t0: 0.0, amplitude: 0.0 }; MAX_TERMS]; 2],
+            n_levels: [0; 2],
+        };
+        for (i, signal) in [&d.tau_f, &d.tau_ext].into_iter().enumerate() {
+            for term in signal.terms() {
+                match term.kind {
+                    TermKind::Sine => {
+                        let c = out.carrier_index(term.omega, term.t0, term.phase);
+                        out.carriers[c].amplitude[i] += term.amplitude;
+                        out.carriers[c].present[i] = true;
+                    }
+                    TermKind::Constant | TermKind::Step => {
+                        let t0 = if term.kind == TermKind::Constant { f64::NEG_INFINITY } else { term.t0 };
+                        out.levels[i][out.n_levels[i]] = Level { t0, amplitude: term.amplitude };
+                        out.n_levels[i] += 1;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Index of the carrier with this argument, added if new. Equal means equal bits: the same
+    /// sine, bit for bit.
+    fn carrier_index(&mut self, omega: f64, t0: f64, phase: f64) -> usize {
+        let key = [omega.to_bits(), t0.to_bits(), phase.to_bits()];
+        let known = self.carriers[..self.n_carriers].iter().position(|c| [c.omega.to_bits(), c.t0.to_bits(), c.phase.to_bits()] == key);
+        known.unwrap_or_else(|| {
+            self.carriers[self.n_carriers] = Carrier { omega, t0, phase, amplitude: [0.0; 2], present: [false; 2] };
+            self.n_carriers += 1;
+            self.n_carriers - 1
+        })
+    }
+
+    /// Number of distinct sines evaluated per time.
+    pub fn n_sines(&self) -> usize {
+        self.n_carriers
+    }
+
+    /// The same disturbances in the simplest form that evaluates them, for the loop to be
+    /// compiled for (one form per run, so the common cases carry no loops or tests).
+    pub fn form(&self) -> Form<'_> {
+        match (self.n_carriers, self.n_levels) {
+            (0, [0, 0]) => Form::Quiet(Quiet),
+            (1, [0, 0]) if self.carriers[0].present == [true; 2] => Form::OneSine(OneSine { carrier: self.carriers[0] }),
+            _ => Form::General(self),
+        }
+    }
+
+    /// (tau_f(t), tau_ext(t)).
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        let mut out = self.levels_at(t);
+        for c in &self.carriers[..self.n_carriers] {
+            c.add_to(&mut out, if t >= c.t0 { c.sine(t) } else { 0.0 }, t);
+        }
+        out
+    }
+
+    /// Every distinct sine at `t`, for [`SharedSines::values`]: a batch of runs whose
+    /// disturbances differ only in amplitude evaluates them once for all.
+    #[inline(always)]
+    pub fn sines(&self, t: f64) -> Sines {
+        let mut s = [0.0; MAX_SINES];
+        for (value, c) in s.iter_mut().zip(&self.carriers[..self.n_carriers]) {
+            if t >= c.t0 {
+                *value = c.sine(t);
+            }
+        }
+        s
+    }
+
+    /// [`SharedSines::at`] from sines computed by [`SharedSines::sines`] (of this or another
+    /// `SharedSines` with the same sine arguments).
+    #[inline(always)]
+    pub fn values(&self, sines: &Sines, t: f64) -> [f64; 2] {
+        let mut out = self.levels_at(t);
+        for (c, &s) in self.carriers[..self.n_carriers].iter().zip(sines) {
+            c.add_to(&mut out, s, t);
+        }
+        out
+    }
+
+    /// Whether `other` has the same sine arguments, so that it can share these sines.
+    pub fn same_sines(&self, other: &SharedSines) -> bool {
+        let key = |c: &Carrier| [c.omega.to_bits(), c.t0.to_bits(), c.phase.to_bits()];
+        self.n_carriers == other.n_carriers
+            && self.carriers[..self.n_carriers].iter().zip(&other.carriers[..other.n_carriers]).all(|(a, b)| key(a) == key(b))
+    }
+
+    /// The constant and step terms of both signals at `t`, each sum from -0.0.
+    #[inline(always)]
+    fn levels_at(&self, t: f64) -> [f64; 2] {
+        let mut out = [-0.0; 2];
+        if self.n_levels != [0, 0] {
+            for (sum, (levels, &n)) in out.iter_mut().zip(self.levels.iter().zip(&self.n_levels)) {
+                for level in &levels[..n] {
+                    *sum += if t >= level.t0 { level.amplitude } else { 0.0 };
+                }
+            }
+        }
+        out
+    }
+}
+
+impl Carrier {
+    #[inline(always)]
+    fn sine(&self, t: f64) -> f64 {
+        sin(self.omega * (t - self.t0) + self.phase)
+    }
+
+    /// Adds this carrier's terms at `t`, with `s` its sine there: amplitude times s from t0 on,
+    /// 0.0 before (as `Term::value`), to the signals that have such terms.
+    #[inline(always)]
+    fn add_to(&self, out: &mut [f64; 2], s: f64, t: f64) {
+        for i in 0..2 {
+            if self.present[i] {
+                out[i] += if t >= self.t0 { self.amplitude[i] * s } else { 0.0 };
+            }
+        }
+    }
+}
+
+/// What the loop asks of the disturbances: (tau_f(t), tau_ext(t)).
+pub trait Disturb {
+    fn at(&self, t: f64) -> [f64; 2];
+}
+
+/// The forms of [`SharedSines::form`]; each gives the values of [`SharedSines::at`] bit for bit.
+#[derive(Debug, Clone, Copy)]
+pub enum Form<'a> {
+    /// No terms at all: both torques are -0.0 (the empty sum).
+    Quiet(Quiet),
+    /// Both torques are multiples of one sine and nothing else (the paper's tau_f and tau_ext):
+    /// one carrier present in both signals, no constants or steps.
+    OneSine(OneSine),
+    General(&'a SharedSines),
+}
+
+/// Both disturbances zero.
+#[derive(Debug, Clone, Copy)]
+pub struct Quiet;
+
+/// Both disturbances multiples of one sine.
+#[derive(Debug, Clone, Copy)]
+pub struct OneSine {
+    carrier: Carrier,
+}
+
+impl Disturb for SharedSines {
+    #[inline(always)]
+    fn at(&self, t: f64) -> [f64; 2] {
+        SharedSines::at(self, t)
+    }
+}
+
+impl Disturb for Quiet {
+    #[inline(always)]
+    fn at(&self, _t: f64) -> [f64; 2] {
+        [-0.0; 2]
+    }
+}
+
+impl Disturb for OneSine {
+    /// [`SharedSines::at`] with one carrier in both signals and no levels: -0.0 + y is y.
+    #[inline(always)]
+    fn at(&self, t: f64) -> [f64; 2] {
+        let c = &self.carrier;
+        if t >= c.t0 {
+            let s = c.sine(t);
+            [c.amplitude[0] * s, c.amplitude[1] * s]
+        } else {
+            [0.0; 2]
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! The loop's evaluation of the disturbances (T-eq. 19) against `Signal::value`, and every form
+//! it is compiled for against the general evaluation, bit for bit.
+
+use flexjoint_core::disturbance::{Disturb, Form, SharedSines};
+use flexjoint_core::{Disturbances, Signal, Term, TermKind};
+
+fn term(kind: TermKind, amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
+    Term { kind, amplitude, omega, phase, t0 }
+}
+
+fn sine(amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
+    term(TermKind::Sine, amplitude, omega, phase, t0)
+}
+
+fn signal(terms: &[Term]) -> Signal {
+    Signal::new("disturbance.tau_f", terms).unwrap()
+}
+
+/// Times over 3 s, off the grid of any term's start, and exactly on the starts used below.
+fn times() -> impl Iterator<Item = f64> {
+    (0..3000).map(|i| i as f64 * 1.0007e-3).chain([0.0, 0.25, 0.5, 1.0])
+}
+
+fn form_values(shared: &SharedSines, t: f64) -> [f64; 2] {
+    match shared.form() {
+        Form::Quiet(d) => d.at(t),
+        Form::OneSine(d) => d.at(t),
+        Form::General(d) => Disturb::at(d, t),
+    }
+}
+
+#[test]
+fn one_term_per_signal_is_signal_value_bit_for_bit() {
+    let cases = [
+        (signal(&[sine(100.0, 5.0, 0.0, 0.0)]), signal(&[sine(10.0, 5.0, 0.0, 0.0)])),
+        (signal(&[sine(-3.0, 7.0, 0.3, 0.5)]), signal(&[sine(2.0, 7.0, 0.3, 0.5)])),
+        (signal(&[sine(1.0, 2.0, 0.0, 0.0)]), signal(&[sine(1.0, 3.0, 0.0, 0.0)])),
+        (signal(&[term(TermKind::Step, 4.0, 0.0, 0.0, 1.0)]), Signal::zero()),
+        (Signal::zero(), signal(&[term(TermKind::Constant, 5.0, 0.0, 0.0, 0.0)])),
+        (Signal::zero(), Signal::zero()),
+    ];
+    for (tau_f, tau_ext) in cases {
+        let d = Disturbances { tau_f, tau_ext };
+        let shared = SharedSines::new(&d);
+        for t in times() {
+            let expected = [tau_f.value(t), tau_ext.value(t)].map(f64::to_bits);
+            assert_eq!(shared.at(t).map(f64::to_bits), expected, "{d:?} at t = {t}");
+            assert_eq!(form_values(&shared, t).map(f64::to_bits), expected, "form of {d:?} at t = {t}");
+        }
+    }
+}
+
+#[test]
+fn same_sine_argument_is_evaluated_once() {
+    let paper = Disturbances { tau_f: signal(&[sine(100.0, 5.0, 0.0, 0.0)]), tau_ext: signal(&[sine(10.0, 5.0, 0.0, 0.0)]) };
+    assert_eq!(SharedSines::new(&paper).n_sines(), 1);
+    assert!(matches!(SharedSines::new(&paper).form(), Form::OneSine(_)));
+    let other_phase = Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.0)]), tau_ext: signal(&[sine(1.0, 5.0, 0.1, 0.0)]) };
+    assert_eq!(SharedSines::new(&other_phase).n_sines(), 2);
+    assert!(matches!(SharedSines::new(&Disturbances::default()).form(), Form::Quiet(_)));
+}
+
+#[test]
+fn mixed_terms_match_signal_value_to_rounding() {
+    let tau_f = signal(&[
+        term(TermKind::Constant, 2.0, 0.0, 0.0, 0.0),
+        sine(100.0, 5.0, 0.0, 0.0),
+        term(TermKind::Step, -1.5, 0.0, 0.0, 0.5),
+        sine(3.0, 40.0, 1.0, 0.25),
+        sine(7.0, 5.0, 0.0, 0.0),
+    ]);
+    let tau_ext = signal(&[sine(10.0, 5.0, 0.0, 0.0), sine(-2.0, 40.0, 1.0, 0.25)]);
+    let shared = SharedSines::new(&Disturbances { tau_f, tau_ext });
+    assert_eq!(shared.n_sines(), 2);
+    assert!(matches!(shared.form(), Form::General(_)));
+    for t in times() {
+        let [f, e] = shared.at(t);
+        assert!((f - tau_f.value(t)).abs() <= 1e-13 * 120.0, "tau_f at t = {t}: {f} vs {}", tau_f.value(t));
+        assert!((e - tau_ext.value(t)).abs() <= 1e-13 * 12.0, "tau_ext at t = {t}: {e} vs {}", tau_ext.value(t));
+        // The values from sines evaluated apart (as a batch does) are the same bits.
+        assert_eq!(shared.values(&shared.sines(t), t).map(f64::to_bits), [f, e].map(f64::to_bits));
+    }
+    // Before a term's start it contributes nothing.
+    assert_eq!(shared.at(0.1), [2.0 + 107.0 * (0.5f64).sin(), 10.0 * (0.5f64).sin()]);
+}
+
+#[test]
+fn sharing_needs_equal_sine_arguments() {
+    let a = SharedSines::new(&Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.0)]), tau_ext: Signal::zero() });
+    let b = SharedSines::new(&Disturbances { tau_f: signal(&[sine(9.0, 5.0, 0.0, 0.0), term(TermKind::Step, 1.0, 0.0, 0.0, 2.0)]), tau_ext: Signal::zero() });
+    let c = SharedSines::new(&Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.1)]), tau_ext: Signal::zero() });
+    assert!(a.same_sines(&b));
+    assert!(!a.same_sines(&c));
+}
