@@ -84,9 +84,7 @@ fn main() {
             // The log's buffers kept from the previous run (capacity stays reserved).
             let mut controller = Controller::new(black_box(&setup.controller)).unwrap();
             reused.0 = Metrics::new(setup.window_start, setup.sim.ts);
-            for column in reused.1.columns.iter_mut() {
-                column.clear();
-            }
+            reused.1.clear();
             black_box(run(&setup.plant, &mut controller, &setup.sim, &setup.disturbances, &mut reused));
             black_box(&reused);
         }

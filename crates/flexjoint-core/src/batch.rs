@@ -19,15 +19,18 @@ extern crate alloc;
 use alloc::vec::Vec;
 use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::control::{ControlOutput, Controller, ControllerConfig, MotorLaw, Switching};
+use crate::control::{Controller, ControllerConfig, MotorLaw, Switching};
 use crate::error::ConfigError;
-use crate::friction::{Friction, MotorFriction, NoFriction};
+use crate::friction::{Friction, NoFriction};
 use crate::sensor::{Sense, Sensor, SensorParams};
 use crate::integrate::stage_times;
 use crate::metrics::{Metrics, MetricsSummary};
-use crate::plant::{PlantParams, Prefix, State};
+use crate::plant::{PlantParams, Prefix};
 use crate::signal::{Signal, Term, MAX_TERMS};
 use crate::disturbance::SharedSines;
+use plant_lanes::PlantLanes;
+
+mod plant_lanes;
 use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
 
 /// Runs stepped together in one block.
@@ -483,8 +486,6 @@ struct Lane {
     sensor: Option<alloc::boxed::Box<Sensor>>,
     friction: Option<Friction>,
     metrics: Metrics,
-    x: State,
-    out: ControlOutput,
     row: usize,
     alive: bool,
     /// Where the run stopped early and after how many periods.
@@ -518,8 +519,6 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             sensor: sensor.map(alloc::boxed::Box::new),
             friction: spec.friction_model(),
             metrics: Metrics::new(spec.window_start, sim.ts),
-            x: sim.x0,
-            out: ControlOutput::default(),
             row: offset,
             alive: true,
             stopped: None,
@@ -561,119 +560,96 @@ fn stop(lane: &mut Lane, t: f64, signal: usize, value: f64, steps: usize) {
 
 /// Runs a group of lanes of one shape to the end; false if cancelled.
 ///
-/// Per period: each lane's controller and recorder; then the RK4 substeps stage by stage
-/// across the lanes, so that the independent chains of different runs (sine, divisions) overlap
-/// in the processor. Each lane performs exactly the operations of `sim::run_with` with
-/// `integrate::rk4_step_staged`, in the same order.
+/// Per period: each lane's controller and recorder; then the RK4 substeps of all lanes side by
+/// side ([`PlantLanes`]), so that the independent chains of different runs (sine, divisions)
+/// overlap in the processor. Each lane performs exactly the operations of `sim::run_with`, in
+/// the same order.
 fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
     let sim = lanes[0].sim;
     let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
     let h = ts / substeps as f64;
-    let mut alive = lanes.len();
-    // Per-substep work arrays, written before they are read (kept across periods).
-    let (mut tau_f, mut tau_ext) = ([[0.0; 3]; LANES], [[0.0; 3]; LANES]);
-    let mut x = [[0.0; 4]; LANES];
-    let (mut k1, mut k2, mut k3, mut k4) = ([[0.0; 4]; LANES], [[0.0; 4]; LANES], [[0.0; 4]; LANES], [[0.0; 4]; LANES]);
+    let (mut live, mut plant) = gather(lanes, &[], None);
+    // Disturbances of every lane at the three stage times of a substep.
+    let (mut tau_f, mut tau_ext) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
     for k in 0..steps {
         if k % CANCEL_CHECK == 0 && k > 0 && control.cancel.load(Ordering::Relaxed) {
             return false;
         }
         let t = k as f64 * ts;
         // Controller and recorder (sim::run_with, first half of a period).
-        for lane in lanes.iter_mut().filter(|l| l.alive) {
+        let mut stopped = false;
+        for (a, &i) in live.iter().enumerate() {
+            let lane = &mut lanes[i];
+            let x = plant.state(a);
             // The ideal sensor is the identity.
             let y = match &mut lane.sensor {
-                None => lane.x,
-                Some(sensor) => sensor.measure(&lane.x),
+                None => x,
+                Some(sensor) => sensor.measure(&x),
             };
             let out = lane.controller.step(t, &y);
             if !(out.tau_m.abs() <= lane.sim.max_abs) {
                 stop(lane, t, 4, out.tau_m, k);
-                alive -= 1;
+                stopped = true;
                 continue;
             }
-            lane.metrics.record(&Sample { k, t, x: &lane.x, out: &out });
-            lane.out = out;
+            lane.metrics.record(&Sample { k, t, x: &x, out: &out });
+            plant.tau_m[a] = out.tau_m;
         }
-        if alive == 0 {
-            break;
-        }
-        // Plant: RK4 substeps with the sines of the disturbances shared by the group.
-        let mut idx = [0usize; LANES];
-        let mut n = 0;
-        for (i, lane) in lanes.iter().enumerate() {
-            if lane.alive {
-                idx[n] = i;
-                n += 1;
+        if stopped {
+            (live, plant) = gather(lanes, &live, Some(&plant));
+            if live.is_empty() {
+                break;
             }
         }
-        // Substep j as in sim::run_with, counted in floating point.
+        // Plant: RK4 substeps, the sines of the disturbances shared by the group.
         let mut j = 0.0;
         for _ in 0..substeps {
             let times = stage_times(t + j * h, h);
             j += 1.0;
-            let sines = times.map(|stage_t| lanes[0].disturbances.sines(stage_t));
-            for a in 0..n {
-                let lane = &lanes[idx[a]];
+            let sines = times.map(|stage_t| lanes[live[0]].disturbances.sines(stage_t));
+            for (a, &i) in live.iter().enumerate() {
                 for s in 0..3 {
-                    [tau_f[a][s], tau_ext[a][s]] = lane.disturbances.values(&sines[s], times[s]);
+                    [tau_f[s][a], tau_ext[s][a]] = lanes[i].disturbances.values(&sines[s], times[s]);
                 }
-                x[a] = lane.x;
             }
-            // f(stage, x) of lane a: plant eq. 1 with motor friction joining tau_f as in
-            // sim::run_with (NoFriction adds 0).
-            let f = |a: usize, s: usize, xx: &State| -> State {
-                let lane = &lanes[idx[a]];
-                let tau_f = match &lane.friction {
-                    None => NoFriction.added_to(tau_f[a][s], xx[3]),
-                    Some(fr) => fr.added_to(tau_f[a][s], xx[3]),
-                };
-                lane.plant.derivative(xx, lane.out.tau_m, tau_f, tau_ext[a][s])
-            };
-            // integrate::rk4_step_staged, one stage at a time over the lanes.
-            for a in 0..n {
-                k1[a] = f(a, 0, &x[a]);
-            }
-            for a in 0..n {
-                k2[a] = f(a, 1, &axpy(&x[a], 0.5 * h, &k1[a]));
-            }
-            for a in 0..n {
-                k3[a] = f(a, 1, &axpy(&x[a], 0.5 * h, &k2[a]));
-            }
-            for a in 0..n {
-                k4[a] = f(a, 2, &axpy(&x[a], h, &k3[a]));
-            }
-            for a in 0..n {
-                let lane = &mut lanes[idx[a]];
-                let mut out = x[a];
-                for i in 0..4 {
-                    out[i] += h / 6.0 * (k1[a][i] + 2.0 * k2[a][i] + 2.0 * k3[a][i] + k4[a][i]);
-                }
-                lane.x = out;
+            plant.rk4_step(h, &tau_f, &tau_ext);
+        }
+        for (a, &i) in live.iter().enumerate() {
+            let x = plant.state(a);
+            let lane = &mut lanes[i];
+            if let Some(c) = x.iter().position(|v| !(v.abs() <= lane.sim.max_abs)) {
+                stop(lane, (k + 1) as f64 * ts, c, x[c], k + 1);
+                stopped = true;
             }
         }
-        for lane in lanes.iter_mut().filter(|l| l.alive) {
-            if let Some(i) = (0..4).find(|&i| !(lane.x[i].abs() <= lane.sim.max_abs)) {
-                let value = lane.x[i];
-                stop(lane, (k + 1) as f64 * ts, i, value, k + 1);
-                alive -= 1;
+        if stopped {
+            (live, plant) = gather(lanes, &live, Some(&plant));
+            if live.is_empty() {
+                break;
             }
-        }
-        if alive == 0 {
-            break;
         }
     }
     true
 }
 
-/// `x + a y` as in `integrate::rk4_step_staged`.
-#[inline(always)]
-fn axpy(x: &State, a: f64, y: &State) -> State {
-    let mut out = *x;
-    for i in 0..4 {
-        out[i] += a * y[i];
+/// The lanes still alive, in order, and their plants side by side: from the initial states, or
+/// from `previous` (whose lane a is `lanes[previous_live[a]]`: state and held torque) once
+/// some have stopped.
+fn gather(lanes: &[Lane], previous_live: &[usize], previous: Option<&PlantLanes>) -> (Vec<usize>, PlantLanes) {
+    let live: Vec<usize> = (0..lanes.len()).filter(|&i| lanes[i].alive).collect();
+    let plants: Vec<(PlantParams, Option<Friction>)> = live.iter().map(|&i| (lanes[i].plant, lanes[i].friction)).collect();
+    let mut plant = PlantLanes::new(&plants);
+    for (a, &i) in live.iter().enumerate() {
+        match previous {
+            None => plant.set_state(a, &lanes[i].sim.x0),
+            Some(previous) => {
+                let before = previous_live.iter().position(|&p| p == i).expect("a live lane was live before");
+                plant.set_state(a, &previous.state(before));
+                plant.tau_m[a] = previous.tau_m[before];
+            }
+        }
     }
-    out
+    (live, plant)
 }
 
 /// Runs one spec alone with any recorder (for the trajectories of chosen runs): the single-run

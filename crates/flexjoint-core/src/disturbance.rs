@@ -45,6 +45,17 @@ struct Level {
 /// The sines of one time, indexed by carrier (0 before a carrier's t0).
 pub type Sines = [f64; MAX_SINES];
 
+/// Which evaluation a [`SharedSines`] needs, decided once: the common cases carry no loops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Form {
+    /// No terms at all: both torques are -0.0 (the empty sum).
+    Quiet,
+    /// Both torques multiples of one sine and nothing else (the paper's tau_f and tau_ext): one
+    /// carrier present in both signals, no constants or steps.
+    OneSine,
+    General,
+}
+
 /// [`Disturbances`] prepared for evaluation at many times (T-eq. 19): each signal is its
 /// constant and step terms, summed in order from -0.0, then, for each distinct sine argument in
 /// order of first appearance, that sine times the signal's summed amplitude on it. For signals
@@ -57,6 +68,7 @@ pub struct SharedSines {
     /// Constant and step terms of tau_f (index 0) and tau_ext (index 1).
     levels: [[Level; MAX_TERMS]; 2],
     n_levels: [usize; 2],
+    form: Form,
 }
 
 impl SharedSines {
@@ -66,6 +78,7 @@ impl SharedSines {
             n_carriers: 0,
             levels: [[Level { t0: 0.0, amplitude: 0.0 }; MAX_TERMS]; 2],
             n_levels: [0; 2],
+            form: Form::General,
         };
         for (i, signal) in [&d.tau_f, &d.tau_ext].into_iter().enumerate() {
             for term in signal.terms() {
@@ -83,6 +96,11 @@ impl SharedSines {
                 }
             }
         }
+        out.form = match (out.n_carriers, out.n_levels) {
+            (0, [0, 0]) => Form::Quiet,
+            (1, [0, 0]) if out.carriers[0].present == [true; 2] => Form::OneSine,
+            _ => Form::General,
+        };
         out
     }
 
@@ -103,24 +121,17 @@ impl SharedSines {
         self.n_carriers
     }
 
-    /// The same disturbances in the simplest form that evaluates them, for the loop to be
-    /// compiled for (one form per run, so the common cases carry no loops or tests).
-    pub fn form(&self) -> Form<'_> {
-        match (self.n_carriers, self.n_levels) {
-            (0, [0, 0]) => Form::Quiet(Quiet),
-            (1, [0, 0]) if self.carriers[0].present == [true; 2] => Form::OneSine(OneSine { carrier: self.carriers[0] }),
-            _ => Form::General(self),
-        }
-    }
-
     /// (tau_f(t), tau_ext(t)).
     #[inline(always)]
     pub fn at(&self, t: f64) -> [f64; 2] {
-        let mut out = self.levels_at(t);
-        for c in &self.carriers[..self.n_carriers] {
-            c.add_to(&mut out, if t >= c.t0 { c.sine(t) } else { 0.0 }, t);
+        match self.form {
+            Form::Quiet => [-0.0; 2],
+            Form::OneSine => {
+                let c = &self.carriers[0];
+                one_sine(c, if t >= c.t0 { c.sine(t) } else { 0.0 }, t)
+            }
+            Form::General => self.general(None, t),
         }
-        out
     }
 
     /// Every distinct sine at `t`, for [`SharedSines::values`]: a batch of runs whose
@@ -140,11 +151,11 @@ impl SharedSines {
     /// `SharedSines` with the same sine arguments).
     #[inline(always)]
     pub fn values(&self, sines: &Sines, t: f64) -> [f64; 2] {
-        let mut out = self.levels_at(t);
-        for (c, &s) in self.carriers[..self.n_carriers].iter().zip(sines) {
-            c.add_to(&mut out, s, t);
+        match self.form {
+            Form::Quiet => [-0.0; 2],
+            Form::OneSine => one_sine(&self.carriers[0], sines[0], t),
+            Form::General => self.general(Some(sines), t),
         }
-        out
     }
 
     /// Whether `other` has the same sine arguments, so that it can share these sines.
@@ -154,18 +165,45 @@ impl SharedSines {
             && self.carriers[..self.n_carriers].iter().zip(&other.carriers[..other.n_carriers]).all(|(a, b)| key(a) == key(b))
     }
 
+    /// T-eq. 19 with loops over the levels and carriers, the sines given or computed here. A
+    /// call of its own, so that its loops stay out of the simulation loop, which is compiled
+    /// once for all forms (measured: inlined, they cost the simpler forms about 20 instructions
+    /// per period; one loop per form, about 70).
+    #[inline(never)]
+    fn general(&self, sines: Option<&Sines>, t: f64) -> [f64; 2] {
+        let mut out = self.levels_at(t);
+        for (i, c) in self.carriers[..self.n_carriers].iter().enumerate() {
+            let s = match sines {
+                Some(sines) => sines[i],
+                None if t >= c.t0 => c.sine(t),
+                None => 0.0,
+            };
+            c.add_to(&mut out, s, t);
+        }
+        out
+    }
+
     /// The constant and step terms of both signals at `t`, each sum from -0.0.
     #[inline(always)]
     fn levels_at(&self, t: f64) -> [f64; 2] {
         let mut out = [-0.0; 2];
-        if self.n_levels != [0, 0] {
-            for (sum, (levels, &n)) in out.iter_mut().zip(self.levels.iter().zip(&self.n_levels)) {
-                for level in &levels[..n] {
-                    *sum += if t >= level.t0 { level.amplitude } else { 0.0 };
-                }
+        for (sum, (levels, &n)) in out.iter_mut().zip(self.levels.iter().zip(&self.n_levels)) {
+            for level in &levels[..n] {
+                *sum += if t >= level.t0 { level.amplitude } else { 0.0 };
             }
         }
         out
+    }
+}
+
+/// T-eq. 19 for one carrier present in both signals and no levels: -0.0 + y is y, and before
+/// t0 each term adds 0.0.
+#[inline(always)]
+fn one_sine(c: &Carrier, s: f64, t: f64) -> [f64; 2] {
+    if t >= c.t0 {
+        [c.amplitude[0] * s, c.amplitude[1] * s]
+    } else {
+        [0.0; 2]
     }
 }
 
@@ -183,60 +221,6 @@ impl Carrier {
             if self.present[i] {
                 out[i] += if t >= self.t0 { self.amplitude[i] * s } else { 0.0 };
             }
-        }
-    }
-}
-
-/// What the loop asks of the disturbances: (tau_f(t), tau_ext(t)).
-pub trait Disturb {
-    fn at(&self, t: f64) -> [f64; 2];
-}
-
-/// The forms of [`SharedSines::form`]; each gives the values of [`SharedSines::at`] bit for bit.
-#[derive(Debug, Clone, Copy)]
-pub enum Form<'a> {
-    /// No terms at all: both torques are -0.0 (the empty sum).
-    Quiet(Quiet),
-    /// Both torques are multiples of one sine and nothing else (the paper's tau_f and tau_ext):
-    /// one carrier present in both signals, no constants or steps.
-    OneSine(OneSine),
-    General(&'a SharedSines),
-}
-
-/// Both disturbances zero.
-#[derive(Debug, Clone, Copy)]
-pub struct Quiet;
-
-/// Both disturbances multiples of one sine.
-#[derive(Debug, Clone, Copy)]
-pub struct OneSine {
-    carrier: Carrier,
-}
-
-impl Disturb for SharedSines {
-    #[inline(always)]
-    fn at(&self, t: f64) -> [f64; 2] {
-        SharedSines::at(self, t)
-    }
-}
-
-impl Disturb for Quiet {
-    #[inline(always)]
-    fn at(&self, _t: f64) -> [f64; 2] {
-        [-0.0; 2]
-    }
-}
-
-impl Disturb for OneSine {
-    /// [`SharedSines::at`] with one carrier in both signals and no levels: -0.0 + y is y.
-    #[inline(always)]
-    fn at(&self, t: f64) -> [f64; 2] {
-        let c = &self.carrier;
-        if t >= c.t0 {
-            let s = c.sine(t);
-            [c.amplitude[0] * s, c.amplitude[1] * s]
-        } else {
-            [0.0; 2]
         }
     }
 }

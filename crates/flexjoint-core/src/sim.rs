@@ -7,7 +7,7 @@
 
 use crate::control::{ControlOutput, Controller};
 pub use crate::disturbance::Disturbances;
-use crate::disturbance::{Disturb, Form, SharedSines};
+use crate::disturbance::SharedSines;
 use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
@@ -111,32 +111,7 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
     friction: &F,
     recorder: &mut R,
 ) -> SimOutcome {
-    let shared = SharedSines::new(disturbances);
-    let parts = Parts { plant, config, sensor, friction };
-    match shared.form() {
-        Form::Quiet(d) => run_loop(parts, controller, &d, recorder),
-        Form::OneSine(d) => run_loop(parts, controller, &d, recorder),
-        Form::General(d) => run_loop(parts, controller, d, recorder),
-    }
-}
-
-/// What a run reads besides the controller, the disturbances and the recorder.
-struct Parts<'a, S, F> {
-    plant: &'a PlantParams,
-    config: &'a SimConfig,
-    sensor: &'a mut S,
-    friction: &'a F,
-}
-
-/// The loop of [`run_with`], compiled for each form of the disturbances.
-#[inline(always)]
-fn run_loop<S: Sense, F: MotorFriction, D: Disturb, R: Recorder>(
-    parts: Parts<S, F>,
-    controller: &mut Controller,
-    disturbances: &D,
-    recorder: &mut R,
-) -> SimOutcome {
-    let Parts { plant, config, sensor, friction } = parts;
+    let disturbances = SharedSines::new(disturbances);
     let h = config.ts / config.substeps as f64;
     let mut x = config.x0;
     for k in 0..config.steps {
@@ -146,30 +121,61 @@ fn run_loop<S: Sense, F: MotorFriction, D: Disturb, R: Recorder>(
             return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
         }
         recorder.record(&Sample { k, t, x: &x, out: &out });
-        // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
-        let mut j = 0.0;
-        for _ in 0..config.substeps {
-            // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
-            let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
-            j += 1.0;
-            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
-        }
-        if let Some(i) = x.iter().position(|v| !(v.abs() <= config.max_abs)) {
-            let t_next = (k + 1) as f64 * config.ts;
-            return SimOutcome { steps: k + 1, divergence: Some(Divergence { t: t_next, signal: STATE_NAMES[i], value: x[i] }) };
+        x = integrate_period(plant, friction, &disturbances, &x, out.tau_m, t, h, config.substeps);
+        if !x.iter().all(|v| v.abs() <= config.max_abs) {
+            return state_diverged(&x, k + 1, config);
         }
     }
     SimOutcome { steps: config.steps, divergence: None }
 }
 
-/// Trajectory log kept in memory, every `decimate`-th period (std only). Capacity is reserved
-/// up front, so recording never allocates.
+/// The plant over one control period from `t`: `substeps` RK4 steps of length h with tau_m held,
+/// both disturbances once per distinct stage time (t_j, t_j + h/2, t_j + h) of substep j.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn integrate_period<F: MotorFriction>(
+    plant: &PlantParams,
+    friction: &F,
+    disturbances: &SharedSines,
+    x: &State,
+    tau_m: f64,
+    t: f64,
+    h: f64,
+    substeps: usize,
+) -> State {
+    let mut x = *x;
+    // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
+    let mut j = 0.0;
+    for _ in 0..substeps {
+        let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
+        x = rk4_step_staged(|stage, xx| plant.derivative(xx, tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
+        j += 1.0;
+    }
+    x
+}
+
+/// The outcome of a run whose state left the bounds after `steps` periods: the first signal out.
+#[cold]
+fn state_diverged(x: &State, steps: usize, config: &SimConfig) -> SimOutcome {
+    let i = x.iter().position(|v| !(v.abs() <= config.max_abs)).unwrap_or(0);
+    let t = steps as f64 * config.ts;
+    SimOutcome { steps, divergence: Some(Divergence { t, signal: STATE_NAMES[i], value: x[i] }) }
+}
+
+/// Trajectory log kept in memory, every `decimate`-th period (std only). The buffer is
+/// allocated up front for every period of the run, so recording never allocates; one
+/// column-major buffer rather than a vector per column, so that a row costs 13 stores and one
+/// bound check.
 #[cfg(feature = "std")]
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrajectoryLog {
     decimate: usize,
-    /// Columns in the order of [`TrajectoryLog::NAMES`].
-    pub columns: [Vec<f64>; 13],
+    /// Rows reserved per column.
+    capacity: usize,
+    /// Rows recorded.
+    len: usize,
+    /// Column c, in the order of [`TrajectoryLog::NAMES`], is `data[c * capacity..][..len]`.
+    data: std::vec::Vec<f64>,
 }
 
 #[cfg(feature = "std")]
@@ -178,10 +184,41 @@ impl TrajectoryLog {
     pub const NAMES: [&'static str; 13] =
         ["t", "q", "dq", "th", "dth", "q_d", "th_d", "tau", "u0", "u_d", "tau_m", "sigma", "dhat"];
 
+    /// A log with room for `steps` periods recorded every `decimate`-th.
     pub fn new(steps: usize, decimate: usize) -> Self {
         let decimate = decimate.max(1);
-        let rows = steps.div_ceil(decimate);
-        TrajectoryLog { decimate, columns: core::array::from_fn(|_| Vec::with_capacity(rows)) }
+        let capacity = steps.div_ceil(decimate);
+        TrajectoryLog { decimate, capacity, len: 0, data: std::vec![0.0; Self::NAMES.len() * capacity] }
+    }
+
+    /// Rows recorded.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Rows reserved per column.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
+    /// Column `c` (index into [`TrajectoryLog::NAMES`]), the rows recorded so far.
+    pub fn column(&self, c: usize) -> &[f64] {
+        &self.data[c * self.capacity..][..self.len]
+    }
+
+    /// Forgets the rows, keeping the buffer for the next run.
+    pub fn clear(&mut self) {
+        self.len = 0;
+    }
+
+    /// The whole buffer, column-major with [`TrajectoryLog::capacity`] rows per column (only
+    /// the first [`TrajectoryLog::len`] of each recorded), for handing it over without a copy.
+    pub fn into_buffer(self) -> std::vec::Vec<f64> {
+        self.data
     }
 }
 
@@ -192,10 +229,23 @@ impl Recorder for TrajectoryLog {
         if self.decimate != 1 && s.k % self.decimate != 0 {
             return;
         }
-        let o = s.out;
-        let row = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
-        for (column, value) in self.columns.iter_mut().zip(row) {
-            column.push(value);
+        let row = self.len;
+        if row == self.capacity {
+            log_full(self.capacity);
         }
+        let o = s.out;
+        let values = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
+        for (column, value) in self.data.chunks_exact_mut(self.capacity).zip(values) {
+            column[row] = value;
+        }
+        self.len += 1;
     }
+}
+
+/// More rows than the log was made for: the caller reserved fewer periods than it ran.
+#[cfg(feature = "std")]
+#[cold]
+#[inline(never)]
+fn log_full(capacity: usize) -> ! {
+    panic!("TrajectoryLog is full ({capacity} rows): make it with TrajectoryLog::new(steps, decimate) for the run's steps")
 }

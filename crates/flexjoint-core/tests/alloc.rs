@@ -91,7 +91,7 @@ fn simulation_steps_do_not_allocate() {
         run(&PlantParams::PAPER, &mut controller, &sim, &disturbances, &mut recorder);
     });
     assert_eq!(n, 0, "{n} allocations in a logged run of {steps} periods");
-    assert_eq!(recorder.1.columns[0].len(), steps);
+    assert_eq!(recorder.1.len(), steps);
     // With a noisy, quantised, delayed sensor and motor friction.
     let mut controller = Controller::new(&proposed(1e-4, Switching::Sign)).unwrap();
     let mut sensor = Sensor::new(SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 4096, delay: 3, seed: 7 }).unwrap();

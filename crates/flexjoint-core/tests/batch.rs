@@ -80,6 +80,33 @@ fn mixed_shapes_and_divergence() {
 }
 
 #[test]
+fn runs_stopping_inside_a_group_leave_the_others_alone() {
+    // One group of 16: run 3 stops at once, run 9 two periods later, both on tau_m; every other
+    // row must still be its single run (the group closes ranks around the stopped runs, keeping
+    // their torques and states).
+    let specs: Vec<RunSpec> = (0..16)
+        .map(|i| {
+            let mut s = spec(1e-3, 1500);
+            s.plant.k = 80.0 + 2.0 * i as f64;
+            s.sim.max_abs = match i {
+                3 => 0.5,
+                9 => 600.0,
+                _ => 1e6,
+            };
+            s
+        })
+        .collect();
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(&specs, &mut rows, &Control::default());
+    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
+        let (m, steps) = single(s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
+    }
+    assert_eq!(rows[3].steps, 0);
+    assert_eq!(rows[9].steps, 2);
+}
+
+#[test]
 fn many_term_disturbances_equal_single_runs() {
     // Constants, steps and two sine arguments, one of them in both signals (T-eq. 19): the
     // general evaluation, shared across runs whose amplitudes and step levels differ.

@@ -1,7 +1,7 @@
-//! The loop's evaluation of the disturbances (T-eq. 19) against `Signal::value`, and every form
-//! it is compiled for against the general evaluation, bit for bit.
+//! The loop's evaluation of the disturbances (T-eq. 19) against `Signal::value`, directly and
+//! from sines evaluated apart (as a batch does), bit for bit where the sums agree term by term.
 
-use flexjoint_core::disturbance::{Disturb, Form, SharedSines};
+use flexjoint_core::disturbance::SharedSines;
 use flexjoint_core::{Disturbances, Signal, Term, TermKind};
 
 fn term(kind: TermKind, amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
@@ -21,12 +21,9 @@ fn times() -> impl Iterator<Item = f64> {
     (0..3000).map(|i| i as f64 * 1.0007e-3).chain([0.0, 0.25, 0.5, 1.0])
 }
 
-fn form_values(shared: &SharedSines, t: f64) -> [f64; 2] {
-    match shared.form() {
-        Form::Quiet(d) => d.at(t),
-        Form::OneSine(d) => d.at(t),
-        Form::General(d) => Disturb::at(d, t),
-    }
+/// The values from sines evaluated apart, as a batch does.
+fn from_sines(shared: &SharedSines, t: f64) -> [f64; 2] {
+    shared.values(&shared.sines(t), t)
 }
 
 #[test]
@@ -45,7 +42,7 @@ fn one_term_per_signal_is_signal_value_bit_for_bit() {
         for t in times() {
             let expected = [tau_f.value(t), tau_ext.value(t)].map(f64::to_bits);
             assert_eq!(shared.at(t).map(f64::to_bits), expected, "{d:?} at t = {t}");
-            assert_eq!(form_values(&shared, t).map(f64::to_bits), expected, "form of {d:?} at t = {t}");
+            assert_eq!(from_sines(&shared, t).map(f64::to_bits), expected, "{d:?} from its sines at t = {t}");
         }
     }
 }
@@ -54,10 +51,9 @@ fn one_term_per_signal_is_signal_value_bit_for_bit() {
 fn same_sine_argument_is_evaluated_once() {
     let paper = Disturbances { tau_f: signal(&[sine(100.0, 5.0, 0.0, 0.0)]), tau_ext: signal(&[sine(10.0, 5.0, 0.0, 0.0)]) };
     assert_eq!(SharedSines::new(&paper).n_sines(), 1);
-    assert!(matches!(SharedSines::new(&paper).form(), Form::OneSine(_)));
     let other_phase = Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.0)]), tau_ext: signal(&[sine(1.0, 5.0, 0.1, 0.0)]) };
     assert_eq!(SharedSines::new(&other_phase).n_sines(), 2);
-    assert!(matches!(SharedSines::new(&Disturbances::default()).form(), Form::Quiet(_)));
+    assert_eq!(SharedSines::new(&Disturbances::default()).n_sines(), 0);
 }
 
 #[test]
@@ -72,13 +68,11 @@ fn mixed_terms_match_signal_value_to_rounding() {
     let tau_ext = signal(&[sine(10.0, 5.0, 0.0, 0.0), sine(-2.0, 40.0, 1.0, 0.25)]);
     let shared = SharedSines::new(&Disturbances { tau_f, tau_ext });
     assert_eq!(shared.n_sines(), 2);
-    assert!(matches!(shared.form(), Form::General(_)));
     for t in times() {
         let [f, e] = shared.at(t);
         assert!((f - tau_f.value(t)).abs() <= 1e-13 * 120.0, "tau_f at t = {t}: {f} vs {}", tau_f.value(t));
         assert!((e - tau_ext.value(t)).abs() <= 1e-13 * 12.0, "tau_ext at t = {t}: {e} vs {}", tau_ext.value(t));
-        // The values from sines evaluated apart (as a batch does) are the same bits.
-        assert_eq!(shared.values(&shared.sines(t), t).map(f64::to_bits), [f, e].map(f64::to_bits));
+        assert_eq!(from_sines(&shared, t).map(f64::to_bits), [f, e].map(f64::to_bits), "from its sines at t = {t}");
     }
     // Before a term's start it contributes nothing.
     assert_eq!(shared.at(0.1), [2.0 + 107.0 * (0.5f64).sin(), 10.0 * (0.5f64).sin()]);

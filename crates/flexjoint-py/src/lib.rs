@@ -7,9 +7,9 @@ mod spec;
 
 use flexjoint_core::sim::TrajectoryLog;
 use flexjoint_core::{run, ControlOutput, Controller, Metrics, MetricsSummary};
-use numpy::IntoPyArray;
+use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PySlice};
 use flexjoint_core::batch::RunSpec;
 use flexjoint_core::friction::{Friction, NoFriction};
 use flexjoint_core::sensor::{Ideal, Sensor, SensorParams};
@@ -74,8 +74,13 @@ fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>, log: bool, deci
         let result = PyDict::new(py);
         let columns = PyDict::new(py);
         if log {
-            for (name, column) in TrajectoryLog::NAMES.iter().zip(recorder.1.columns) {
-                columns.set_item(name, column.into_pyarray(py))?;
+            // The log's one buffer becomes one (13, capacity) array without a copy; each column
+            // is a view of its recorded rows.
+            let (capacity, len) = (recorder.1.capacity(), recorder.1.len());
+            let all = recorder.1.into_buffer().into_pyarray(py).reshape([TrajectoryLog::NAMES.len(), capacity])?;
+            for (c, name) in TrajectoryLog::NAMES.iter().enumerate() {
+                let rows = PySlice::new(py, 0, len as isize, 1);
+                columns.set_item(name, all.as_any().get_item((c, rows))?)?;
             }
         }
         result.set_item("columns", columns)?;
