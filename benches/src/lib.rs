@@ -60,11 +60,11 @@ impl Setup {
         let q_rest = q.rest(1.0).x;
         let qg_rest = qg.rest(1.0).x;
         FlatParams {
-            m: self.plant.m,
+            inv_m: 1.0 / self.plant.m,
             mgl: self.plant.mgl,
             k: self.plant.k,
             d: self.plant.d,
-            b: self.plant.b,
+            inv_b: 1.0 / self.plant.b,
             model_k: self.controller.model.k,
             model_d: self.controller.model.d,
             ratio: self.controller.model.b / self.controller.b0,
@@ -100,11 +100,12 @@ impl Setup {
 /// Plain numbers for [`flat_loop`].
 #[derive(Debug, Clone, Copy)]
 pub struct FlatParams {
-    pub m: f64,
+    /// 1/M and 1/B, computed once as a careful loop (and the engine) does.
+    pub inv_m: f64,
     pub mgl: f64,
     pub k: f64,
     pub d: f64,
-    pub b: f64,
+    pub inv_b: f64,
     pub model_k: f64,
     pub model_d: f64,
     pub ratio: f64,
@@ -162,7 +163,7 @@ pub fn flat_loop(p: &FlatParams) -> FlatOut {
         let s = (p.omega * (tt - 0.0) + 0.0).sin();
         let (tau_f, tau_ext) = (p.f_amp * s, p.e_amp * s);
         let tau = p.k * (x[2] - x[0]) + p.d * (x[3] - x[1]);
-        [x[1], (tau + tau_ext - p.mgl * x[0].sin()) / p.m, x[3], (tau_m + tau_f - tau) / p.b]
+        [x[1], (tau + tau_ext - p.mgl * x[0].sin()) * p.inv_m, x[3], (tau_m + tau_f - tau) * p.inv_b]
     };
     let mut steps = p.steps;
     for k in 0..p.steps {

@@ -53,16 +53,17 @@ impl PlantParams {
         self.mgl * sin(q)
     }
 
-    /// State derivative of eq. 1 for motor torque `tau_m` and disturbances `tau_f`, `tau_ext`.
+    /// State derivative of eq. 1 for motor torque `tau_m` and disturbances `tau_f`, `tau_ext`
+    /// (as [`PlantRates::derivative`]; a loop makes its [`PlantRates`] once).
     #[inline(always)]
     pub fn derivative(&self, x: &State, tau_m: f64, tau_f: f64, tau_ext: f64) -> State {
-        let tau = self.joint_torque(x);
-        [
-            x[1],
-            (tau + tau_ext - self.gravity(x[0])) / self.m,
-            x[3],
-            (tau_m + tau_f - tau) / self.b,
-        ]
+        self.rates().derivative(x, tau_m, tau_f, tau_ext)
+    }
+
+    /// The plant as the integrator evaluates it.
+    #[inline(always)]
+    pub fn rates(&self) -> PlantRates {
+        PlantRates { params: *self, inv_m: 1.0 / self.m, inv_b: 1.0 / self.b }
     }
 
     /// Total mechanical energy 1/2 M q'^2 + 1/2 B th'^2 + 1/2 K (th - q)^2 + mgl (1 - cos q):
@@ -91,5 +92,27 @@ impl Prefix {
             Prefix::Plant => plant,
             Prefix::Model => model,
         }
+    }
+}
+
+/// Eq. 1 solved for the accelerations, with 1/M and 1/B computed once: the divisions of every
+/// RK4 stage become multiplications (a division costs several multiplications' time, and four
+/// of them lie on each step's chain).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlantRates {
+    pub params: PlantParams,
+    /// 1/M [1/(kg m^2)].
+    pub inv_m: f64,
+    /// 1/B [1/(kg m^2)].
+    pub inv_b: f64,
+}
+
+impl PlantRates {
+    /// x' = (q', (tau + tau_ext - g(q))/M, th', (tau_m + tau_f - tau)/B) (eq. 1).
+    #[inline(always)]
+    pub fn derivative(&self, x: &State, tau_m: f64, tau_f: f64, tau_ext: f64) -> State {
+        let p = &self.params;
+        let tau = p.joint_torque(x);
+        [x[1], (tau + tau_ext - p.gravity(x[0])) * self.inv_m, x[3], (tau_m + tau_f - tau) * self.inv_b]
     }
 }

@@ -112,46 +112,34 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
     recorder: &mut R,
 ) -> SimOutcome {
     let disturbances = SharedSines::new(disturbances);
+    let plant = plant.rates();
     let h = config.ts / config.substeps as f64;
     let mut x = config.x0;
+    // One exit from the loop (break, then return): with a return in each check the loop ran
+    // 6 ns per period slower (`make bench`).
+    let mut outcome = SimOutcome { steps: config.steps, divergence: None };
     for k in 0..config.steps {
         let t = k as f64 * config.ts;
         let out = controller.step(t, &sensor.measure(&x));
         if !(out.tau_m.abs() <= config.max_abs) {
-            return SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
+            outcome = SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
+            break;
         }
         recorder.record(&Sample { k, t, x: &x, out: &out });
-        x = integrate_period(plant, friction, &disturbances, &x, out.tau_m, t, h, config.substeps);
+        // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
+        let mut j = 0.0;
+        for _ in 0..config.substeps {
+            // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
+            let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
+            j += 1.0;
+            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
+        }
         if !x.iter().all(|v| v.abs() <= config.max_abs) {
-            return state_diverged(&x, k + 1, config);
+            outcome = state_diverged(&x, k + 1, config);
+            break;
         }
     }
-    SimOutcome { steps: config.steps, divergence: None }
-}
-
-/// The plant over one control period from `t`: `substeps` RK4 steps of length h with tau_m held,
-/// both disturbances once per distinct stage time (t_j, t_j + h/2, t_j + h) of substep j.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn integrate_period<F: MotorFriction>(
-    plant: &PlantParams,
-    friction: &F,
-    disturbances: &SharedSines,
-    x: &State,
-    tau_m: f64,
-    t: f64,
-    h: f64,
-    substeps: usize,
-) -> State {
-    let mut x = *x;
-    // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
-    let mut j = 0.0;
-    for _ in 0..substeps {
-        let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
-        x = rk4_step_staged(|stage, xx| plant.derivative(xx, tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
-        j += 1.0;
-    }
-    x
+    outcome
 }
 
 /// The outcome of a run whose state left the bounds after `steps` periods: the first signal out.

@@ -2,7 +2,7 @@
 //! component (run a is column a of every array), so that the arithmetic of the runs proceeds
 //! side by side in vector registers and only the sines go one run at a time.
 //!
-//! Each run performs exactly the operations of `PlantParams::derivative` inside
+//! Each run performs exactly the operations of `PlantRates::derivative` inside
 //! `integrate::rk4_step_staged`, in the same order, with motor friction joining tau_f as in
 //! `sim::run_with`: the results are bit for bit those of a single run.
 
@@ -22,11 +22,13 @@ type StateLanes = [Lanes; 4];
 /// stays finite and costs no more than on live lanes.
 pub(super) struct PlantLanes {
     n: usize,
-    m: Lanes,
+    /// 1/M, as `PlantRates`.
+    inv_m: Lanes,
     mgl: Lanes,
     k: Lanes,
     d: Lanes,
-    b: Lanes,
+    /// 1/B.
+    inv_b: Lanes,
     friction: [Option<Friction>; LANES],
     any_friction: bool,
     /// Motor torque held over the period.
@@ -41,18 +43,19 @@ impl PlantLanes {
         assert!(plants.len() <= LANES, "at most LANES runs per group");
         let mut lanes = PlantLanes {
             n: plants.len(),
-            m: [1.0; LANES],
+            inv_m: [1.0; LANES],
             mgl: [0.0; LANES],
             k: [0.0; LANES],
             d: [0.0; LANES],
-            b: [1.0; LANES],
+            inv_b: [1.0; LANES],
             friction: [None; LANES],
             any_friction: false,
             tau_m: [0.0; LANES],
             x: [[0.0; LANES]; 4],
         };
         for (a, (plant, friction)) in plants.iter().enumerate() {
-            [lanes.m[a], lanes.mgl[a], lanes.k[a], lanes.d[a], lanes.b[a]] = [plant.m, plant.mgl, plant.k, plant.d, plant.b];
+            let rates = plant.rates();
+            [lanes.inv_m[a], lanes.mgl[a], lanes.k[a], lanes.d[a], lanes.inv_b[a]] = [rates.inv_m, plant.mgl, plant.k, plant.d, rates.inv_b];
             lanes.friction[a] = *friction;
             lanes.any_friction |= friction.is_some();
         }
@@ -86,7 +89,7 @@ impl PlantLanes {
         }
     }
 
-    /// `PlantParams::derivative` of every lane at state `x`.
+    /// `PlantRates::derivative` of every lane at state `x`.
     #[inline(always)]
     fn rates(&self, x: &StateLanes, tau_f: &Lanes, tau_ext: &Lanes) -> StateLanes {
         // The sines one lane at a time; then everything else across the lanes.
@@ -106,9 +109,9 @@ impl PlantLanes {
         for a in 0..LANES {
             let tau = self.k[a] * (x[2][a] - x[0][a]) + self.d[a] * (x[3][a] - x[1][a]);
             out[0][a] = x[1][a];
-            out[1][a] = (tau + tau_ext[a] - self.mgl[a] * sin_q[a]) / self.m[a];
+            out[1][a] = (tau + tau_ext[a] - self.mgl[a] * sin_q[a]) * self.inv_m[a];
             out[2][a] = x[3][a];
-            out[3][a] = (self.tau_m[a] + tau_f[a] - tau) / self.b[a];
+            out[3][a] = (self.tau_m[a] + tau_f[a] - tau) * self.inv_b[a];
         }
         out
     }
