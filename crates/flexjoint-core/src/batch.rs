@@ -28,13 +28,15 @@ use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, Prefix};
 use crate::signal::{Signal, Term, MAX_TERMS};
 use crate::disturbance::SharedSines;
+use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
 use plant_lanes::PlantLanes;
 
 mod plant_lanes;
-use crate::sim::{Disturbances, Divergence, Recorder, Sample, SimConfig};
 
-/// Runs stepped together in one block.
-pub const LANES: usize = 16;
+/// Runs stepped together in one block. More runs side by side overlap more of their chains:
+/// one thread took 68, 58, 55 and 53 ns per scenario-step with blocks of 8, 16, 32 and 64
+/// (`flexjoint-bench 5 batch`).
+pub const LANES: usize = 64;
 
 /// How often (in control periods) a block looks at the cancel flag.
 const CANCEL_CHECK: usize = 1024;
