@@ -4,9 +4,10 @@ The closed loop throughout: proposed controller (DOB + IDA-PBC eq. 27 + ISMC), b
 disturbances, `scenarios/paper/proposed_both.toml`. Rows:
 
 - the flat reference loop (`benches/src/lib.rs`, one plain Rust function with the engine's
-  arithmetic, bit-identical to it) and the engine with a full trajectory log (fresh buffers,
-  as `flexjoint.simulate` allocates them; reused buffers) and with metrics only, Ts = 1e-4 s,
-  100,000 periods, interleaved round by round, medians (`target/release/flexjoint-bench`);
+  arithmetic, bit-identical to it), the same loop keeping its 13-value rows in a reused buffer,
+  and the engine with a full trajectory log (fresh buffers, as `flexjoint.simulate` allocates
+  them; reused buffers) and with metrics only, Ts = 1e-4 s, 100,000 periods, interleaved round
+  by round, medians (`target/release/flexjoint-bench`);
 - one controller step alone (Rust), and `flexjoint.Controller.step` called from Python;
 - `flexjoint.simulate` through the Python API with the result arrays (median wall per run);
 - `flexjoint.simulate_batch`: N = 10^4 runs of 10 s at Ts = 1e-3 s (10^8 scenario-steps), a
@@ -132,10 +133,13 @@ def main() -> None:
     flat_s = rust["flat_ns"] * 1e-9
     row("flat reference loop (Rust)", f"{rust['flat_ns'] * steps * 1e-6:.2f} ms/run", flat_s,
         "yardstick; Ts = 1e-4 s, 100,000 periods")
+    row("flat loop, same 13-value log (reused buffer)", f"{rust['flat_log_ns'] * steps * 1e-6:.2f} ms/run",
+        rust["flat_log_ns"] * 1e-9, "what keeping the trajectory costs a hand-written loop")
     row("engine, full log, fresh buffers", f"{rust['engine_log_ns'] * steps * 1e-6:.2f} ms/run",
         rust["engine_log_ns"] * 1e-9, "13 columns allocated per run, as flexjoint.simulate does")
     row("engine, full log, reused buffers", f"{rust['engine_log_reused_ns'] * steps * 1e-6:.2f} ms/run",
-        rust["engine_log_reused_ns"] * 1e-9, "target <= 1.10x")
+        rust["engine_log_reused_ns"] * 1e-9,
+        f"target <= 1.10x; {rust['engine_log_reused_ns'] / rust['flat_log_ns']:.2f}x the flat loop with the same log")
     row("engine, metrics only", f"{rust['engine_metrics_ns'] * steps * 1e-6:.2f} ms/run",
         rust["engine_metrics_ns"] * 1e-9, "target <= 1.05x")
     wall = time_runs(scenario)

@@ -151,6 +151,25 @@ pub struct FlatOut {
 /// ZOH filters (T-eq. 10); IDA-PBC eq. 27; ISMC eqs. 29-34 (T-eq. 17); inertia reduction eq. 2;
 /// plant eq. 1 by RK4; metrics T-eqs. 20-26.
 pub fn flat_loop(p: &FlatParams) -> FlatOut {
+    flat_loop_logged(p, |_| {})
+}
+
+/// [`flat_loop`] writing every period's row into `rows` (row-major, 13 values per period; rows
+/// beyond its length are dropped), as a hand-written loop would keep its trajectory.
+#[inline(never)]
+pub fn flat_loop_into(p: &FlatParams, rows: &mut [f64]) -> FlatOut {
+    let mut slots = rows.chunks_exact_mut(13);
+    flat_loop_logged(p, |row| {
+        if let Some(slot) = slots.next() {
+            slot.copy_from_slice(row);
+        }
+    })
+}
+
+/// [`flat_loop`] handing every period's row (t, x, then the controller signals, in the order of
+/// `TrajectoryLog::NAMES`) to `log`: the cost of keeping a trajectory, written by hand.
+#[inline(always)]
+pub fn flat_loop_logged(p: &FlatParams, mut log: impl FnMut(&[f64; 13])) -> FlatOut {
     let (ts, h) = (p.ts, p.ts / 1.0);
     let mut x = [0.0f64; 4];
     let (mut qx, mut gx) = ([0.0f64; 2], [0.0f64; 3]);
@@ -237,6 +256,7 @@ pub fn flat_loop(p: &FlatParams) -> FlatOut {
             }
             prev = Some((tau_m, th_d));
         }
+        log(&[t, q, dq, th, dth, q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat]);
         // Plant: one RK4 step.
         let k1 = deriv(&x, tau_m, t);
         let mut x2 = x;
@@ -284,6 +304,23 @@ pub fn flat_loop(p: &FlatParams) -> FlatOut {
 mod tests {
     use super::*;
     use flexjoint_core::{run, Metrics};
+
+    #[test]
+    fn flat_loop_rows_are_the_engine_log_bit_for_bit() {
+        let ts = 1e-4;
+        let setup = Setup::proposed_both(ts, 5000);
+        let mut rows = vec![0.0; 13 * setup.sim.steps];
+        flat_loop_into(&setup.flat(), &mut rows);
+        let mut controller = Controller::new(&setup.controller).unwrap();
+        let mut log = flexjoint_core::sim::TrajectoryLog::new(setup.sim.steps, 1);
+        run(&setup.plant, &mut controller, &setup.sim, &setup.disturbances, &mut log);
+        assert_eq!(log.len(), setup.sim.steps);
+        for (c, name) in flexjoint_core::sim::TrajectoryLog::NAMES.iter().enumerate() {
+            let flat: Vec<u64> = rows.iter().skip(c).step_by(13).map(|v| v.to_bits()).collect();
+            let engine: Vec<u64> = log.column(c).iter().map(|v| v.to_bits()).collect();
+            assert!(flat == engine, "column {name}");
+        }
+    }
 
     #[test]
     fn flat_loop_is_the_engine_bit_for_bit() {

@@ -7,7 +7,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use flexjoint_bench::{flat_loop, Setup};
+use flexjoint_bench::{flat_loop, flat_loop_into, Setup};
 use flexjoint_core::sim::TrajectoryLog;
 use flexjoint_core::{run, Controller, Metrics};
 
@@ -18,7 +18,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     let rounds: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(21);
-    // For profiling one variant alone: `flexjoint-bench ROUNDS flat|log|metrics`.
+    // For profiling one variant alone: `flexjoint-bench ROUNDS flat|flat_log|log|metrics|reused`.
     let only = std::env::args().nth(2).unwrap_or_default();
     let on = |name: &str| only.is_empty() || only == name;
     if only == "batch" {
@@ -52,14 +52,23 @@ fn main() {
     let setup = Setup::proposed_both(1e-4, 100_000);
     let flat = setup.flat();
     let steps = setup.sim.steps as f64;
-    let (mut t_flat, mut t_log, mut t_metrics, mut t_reused) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut t_flat, mut t_flat_log, mut t_log, mut t_metrics, mut t_reused) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut reused = (Metrics::new(setup.window_start, setup.sim.ts), TrajectoryLog::new(setup.sim.steps, 1));
+    // The flat loop's rows, into one reused buffer (row-major, as a hand-written loop would).
+    let mut flat_rows = vec![0.0; 13 * setup.sim.steps];
     for round in 0..rounds + 1 {
         let t0 = Instant::now();
         if on("flat") {
             black_box(flat_loop(black_box(&flat)));
         }
         let flat_s = t0.elapsed().as_secs_f64();
+
+        let t0 = Instant::now();
+        if on("flat_log") {
+            black_box(flat_loop_into(black_box(&flat), &mut flat_rows));
+            black_box(&flat_rows);
+        }
+        let flat_log_s = t0.elapsed().as_secs_f64();
 
         let t0 = Instant::now();
         if on("log") {
@@ -92,12 +101,14 @@ fn main() {
         if round > 0 {
             // round 0 warms caches and the allocator
             t_flat.push(flat_s);
+            t_flat_log.push(flat_log_s);
             t_log.push(log_s);
             t_metrics.push(metrics_s);
             t_reused.push(reused_s);
         }
     }
-    let (flat_s, log_s, metrics_s, reused_s) = (median(t_flat), median(t_log), median(t_metrics), median(t_reused));
+    let (flat_s, flat_log_s, log_s, metrics_s, reused_s) =
+        (median(t_flat), median(t_flat_log), median(t_log), median(t_metrics), median(t_reused));
     // One controller step alone (no plant), state evolving, measurement near the set point.
     let mut controller = Controller::new(&setup.controller).unwrap();
     let n_ctrl = 2_000_000;
@@ -111,8 +122,9 @@ fn main() {
         t_ctrl.push(t0.elapsed().as_secs_f64() / n_ctrl as f64);
     }
     println!(
-        "{{\"steps\": {steps}, \"rounds\": {rounds}, \"flat_ns\": {:.3}, \"engine_log_ns\": {:.3}, \"engine_log_reused_ns\": {:.3}, \"engine_metrics_ns\": {:.3}, \"controller_step_ns\": {:.3}}}",
+        "{{\"steps\": {steps}, \"rounds\": {rounds}, \"flat_ns\": {:.3}, \"flat_log_ns\": {:.3}, \"engine_log_ns\": {:.3}, \"engine_log_reused_ns\": {:.3}, \"engine_metrics_ns\": {:.3}, \"controller_step_ns\": {:.3}}}",
         flat_s / steps * 1e9,
+        flat_log_s / steps * 1e9,
         log_s / steps * 1e9,
         reused_s / steps * 1e9,
         metrics_s / steps * 1e9,
