@@ -566,6 +566,7 @@ fn stop(lane: &mut Lane, t: f64, signal: usize, value: f64, steps: usize) {
 /// side ([`PlantLanes`]), so that the independent chains of different runs (sine, divisions)
 /// overlap in the processor. Each lane performs exactly the operations of `sim::run_with`, in
 /// the same order.
+#[inline(always)]
 fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
     let sim = lanes[0].sim;
     let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
