@@ -8,9 +8,10 @@
 //! substeps, horizon) and the sine arguments of their disturbances (omega, phase and t0 of every
 //! sine term; amplitudes, constants and steps may differ). Within a block each distinct sine is
 //! evaluated once per RK4 stage time and shared by every run of the block (T-eq. 19). Every
-//! run performs exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`] recorder, in
-//! the same order, so a row is bit-identical to the single run's metrics, whatever the block it
-//! landed in and whatever the number of threads (blocks are fixed by run index, not by thread).
+//! run performs exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`]
+//! recorder, in the same order, so a row is bit-identical to the single run's metrics, whatever
+//! the block it landed in and whatever the number of threads (blocks are fixed by run index,
+//! not by thread).
 //!
 //! With the `parallel` feature, [`run_batch`] spreads the blocks over a rayon thread pool.
 

@@ -36,6 +36,17 @@ fn same(a: &flexjoint_core::MetricsSummary, b: &flexjoint_core::MetricsSummary) 
     f(a) == f(b)
 }
 
+/// Runs `specs` as one batch, checks that every row is its single run bit for bit, returns the rows.
+fn rows_are_single_runs(specs: &[RunSpec]) -> Vec<RunRow> {
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(specs, &mut rows, &Control::default());
+    for (i, (row, s)) in rows.iter().zip(specs).enumerate() {
+        let (m, steps) = single(s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
+    }
+    rows
+}
+
 #[test]
 fn override_rows_equal_single_runs() {
     let base = spec(1e-3, 1500);
@@ -70,12 +81,7 @@ fn mixed_shapes_and_divergence() {
         }
         specs.push(s);
     }
-    let mut rows = vec![RunRow::default(); specs.len()];
-    run_batch(&specs, &mut rows, &Control::default());
-    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
-        let (m, steps) = single(s);
-        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
-    }
+    let rows = rows_are_single_runs(&specs);
     assert!(rows[5].divergence.is_some() && rows[5].steps < 800);
 }
 
@@ -96,12 +102,7 @@ fn runs_stopping_inside_a_group_leave_the_others_alone() {
             s
         })
         .collect();
-    let mut rows = vec![RunRow::default(); specs.len()];
-    run_batch(&specs, &mut rows, &Control::default());
-    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
-        let (m, steps) = single(s);
-        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
-    }
+    let rows = rows_are_single_runs(&specs);
     assert_eq!(rows[3].steps, 0);
     assert_eq!(rows[9].steps, 2);
 }
@@ -125,12 +126,7 @@ fn many_term_disturbances_equal_single_runs() {
             s
         })
         .collect();
-    let mut rows = vec![RunRow::default(); specs.len()];
-    run_batch(&specs, &mut rows, &Control::default());
-    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
-        let (m, steps) = single(s);
-        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}");
-    }
+    rows_are_single_runs(&specs);
 }
 
 #[test]
