@@ -136,7 +136,7 @@ def main() -> None:
     row("flat loop, same 13-value log (reused buffer)", f"{rust['flat_log_ns'] * steps * 1e-6:.2f} ms/run",
         rust["flat_log_ns"] * 1e-9, "what keeping the trajectory costs a hand-written loop")
     row("engine, full log, fresh buffers", f"{rust['engine_log_ns'] * steps * 1e-6:.2f} ms/run",
-        rust["engine_log_ns"] * 1e-9, "13 columns allocated per run, as flexjoint.simulate does")
+        rust["engine_log_ns"] * 1e-9, "the log's buffer allocated per run, as flexjoint.simulate does")
     row("engine, full log, reused buffers", f"{rust['engine_log_reused_ns'] * steps * 1e-6:.2f} ms/run",
         rust["engine_log_reused_ns"] * 1e-9,
         f"target <= 1.10x; {rust['engine_log_reused_ns'] / rust['flat_log_ns']:.2f}x the flat loop with the same log")

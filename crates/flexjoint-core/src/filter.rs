@@ -173,37 +173,30 @@ impl Discrete {
     }
 
     /// Output `C x + D u` for the current state and input `u` (no state change).
-    #[inline(always)]
     pub fn output(&self, state: &FilterState, u: f64) -> f64 {
-        match self.n {
-            0 => self.output_n::<0>(state, u),
-            1 => self.output_n::<1>(state, u),
-            2 => self.output_n::<2>(state, u),
-            3 => self.output_n::<3>(state, u),
-            4 => self.output_n::<4>(state, u),
-            5 => self.output_n::<5>(state, u),
-            6 => self.output_n::<6>(state, u),
-            _ => self.output_n::<MAX_ORDER>(state, u),
+        let mut y = self.d * u;
+        for i in 0..self.n {
+            y += self.c[i] * state.x[i];
         }
+        y
     }
 
     /// Advances the state by one period with input `u`: `x <- Ad x + Bd u`.
-    #[inline(always)]
     pub fn advance(&self, state: &mut FilterState, u: f64) {
-        match self.n {
-            0 => self.advance_n::<0>(state, u),
-            1 => self.advance_n::<1>(state, u),
-            2 => self.advance_n::<2>(state, u),
-            3 => self.advance_n::<3>(state, u),
-            4 => self.advance_n::<4>(state, u),
-            5 => self.advance_n::<5>(state, u),
-            6 => self.advance_n::<6>(state, u),
-            _ => self.advance_n::<MAX_ORDER>(state, u),
+        let mut next = [0.0; MAX_ORDER];
+        for (i, value) in next[..self.n].iter_mut().enumerate() {
+            let mut acc = self.b[i] * u;
+            for j in 0..self.n {
+                acc += self.a[i][j] * state.x[j];
+            }
+            *value = acc;
         }
+        state.x[..self.n].copy_from_slice(&next[..self.n]);
     }
 
-    /// [`Discrete::output`] for a filter of order `N` (`N == self.n`): the order as a constant,
-    /// so the loops unroll; the operations and their order are those of the loops over `self.n`.
+    /// [`Discrete::output`] for a filter of order `N` (`N == self.n`), for the per-step path (the
+    /// DOB dispatches on its order once per period): the order as a constant, so the loops
+    /// unroll; the operations and their order are those of [`Discrete::output`].
     #[inline(always)]
     pub fn output_n<const N: usize>(&self, state: &FilterState, u: f64) -> f64 {
         let mut y = self.d * u;

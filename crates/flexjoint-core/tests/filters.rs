@@ -73,3 +73,24 @@ fn dob_rejects_out_of_range_order() {
         .unwrap_err();
     assert_eq!(err.field, "controller.dob.cutoff");
 }
+
+#[test]
+fn unrolled_per_order_steps_equal_the_general_ones_bit_for_bit() {
+    // The DOB's per-step path uses output_n/advance_n for its order; they must be the loops of
+    // output/advance exactly.
+    let d = dob(2, 50.0, 1e-4);
+    let (q, qg) = d.filters();
+    let (mut a, mut b) = (q.rest(0.3), q.rest(0.3));
+    let (mut c, mut e) = (qg.rest(0.3), qg.rest(0.3));
+    for k in 0..200 {
+        let u = (k as f64 * 0.37).sin();
+        assert_eq!(q.output(&a, u).to_bits(), q.output_n::<2>(&b, u).to_bits());
+        assert_eq!(qg.output(&c, u).to_bits(), qg.output_n::<3>(&e, u).to_bits());
+        q.advance(&mut a, u);
+        q.advance_n::<2>(&mut b, u);
+        qg.advance(&mut c, u);
+        qg.advance_n::<3>(&mut e, u);
+        assert_eq!(a, b);
+        assert_eq!(c, e);
+    }
+}
