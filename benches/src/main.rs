@@ -22,7 +22,8 @@ fn main() {
     let only = std::env::args().nth(2).unwrap_or_default();
     let on = |name: &str| only.is_empty() || only == name;
     if only == "batch" {
-        // Profiling aid: the batch engine alone, 2,000 runs of 10 s at Ts = 1e-3 s, plant.K varied.
+        // Profiling aid: the batch engine alone, 2,000 runs (or the third argument) of 10 s at
+        // Ts = 1e-3 s, plant.K varied.
         let setup = Setup::proposed_both(1e-3, 10_000);
         let base = flexjoint_core::batch::RunSpec {
             plant: setup.plant,
@@ -33,7 +34,8 @@ fn main() {
             sensor: flexjoint_core::sensor::SensorParams::IDEAL,
             friction: None,
         };
-        let k: Vec<f64> = (0..2000).map(|i| 80.0 + 0.02 * i as f64).collect();
+        let runs: usize = std::env::args().nth(3).and_then(|a| a.parse().ok()).unwrap_or(2000);
+        let k: Vec<f64> = (0..runs).map(|i| 80.0 + 0.02 * i as f64).collect();
         let params = [flexjoint_core::batch::Param::parse("plant.K").unwrap()];
         let columns = [k.as_slice()];
         let source = flexjoint_core::batch::Overrides { base, params: &params, columns: &columns };
