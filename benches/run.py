@@ -12,7 +12,8 @@ disturbances, `scenarios/paper/proposed_both.toml`. Rows:
 - `flexjoint.simulate` through the Python API with the result arrays (median wall per run);
 - `flexjoint.simulate_batch`: N = 10^4 runs of 10 s at Ts = 1e-3 s (10^8 scenario-steps), a
   Monte Carlo over plant stiffness, DOB cut-off and matched-disturbance amplitude, on 1 and 2
-  threads, each in a fresh process that also reports its peak resident memory;
+  threads, each in a fresh process that also reports its peak resident memory, and the batch
+  engine alone without Python (`flexjoint-bench 5 batch RUNS`);
 - the peers (`benches/peers.py`): a per-step NumPy/Python loop of the same sampled-data loop,
   SciPy `solve_ivp` on the continuous-time loop with a Python right-hand side, and the MuJoCo
   plant backend with the controller called from Python — each timed on a short horizon and
@@ -79,10 +80,11 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical CPUs{mem}; {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
-def rust_bench(rounds: int) -> dict:
+def rust_bench(*args: str) -> dict:
+    """The JSON line that `target/release/flexjoint-bench ARGS` ends with (built first)."""
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexjoint-bench", "--bin", "flexjoint-bench"],
                    cwd=ROOT, check=True)
-    out = subprocess.run([str(ROOT / "target/release/flexjoint-bench"), str(rounds)], cwd=ROOT, check=True,
+    out = subprocess.run([str(ROOT / "target/release/flexjoint-bench"), *args], cwd=ROOT, check=True,
                          capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -129,7 +131,7 @@ def main() -> None:
     def row(name, value, per_step_s, note=""):
         rows.append((name, value, per_step_s, note))
 
-    rust = rust_bench(rounds)
+    rust = rust_bench(str(rounds))
     flat_s = rust["flat_ns"] * 1e-9
     row("flat reference loop (Rust)", f"{rust['flat_ns'] * steps * 1e-6:.2f} ms/run", flat_s,
         "yardstick; Ts = 1e-4 s, 100,000 periods")
@@ -164,7 +166,13 @@ def main() -> None:
             f"{b['runs']} runs x 10 s at Ts = 1e-3 s in {b['wall']:.2f} s"
             + (f"; {b1['wall'] / b2['wall']:.2f}x one thread" if threads > 1 else "")
             + "; wall time per scenario-step")
-    rows.append(("peak memory of that batch (2 threads)", f"{b2['rss_peak_kib'] / 1024:.1f} MiB", None,
+    # The batch engine alone, without Python: what simulate_batch adds shows as the difference.
+    engine = rust_bench("5", "batch", "2000")
+    row("batch engine alone (Rust), 2 threads", f"{1e3 / engine['batch_2_ns']:.1f} M scenario-steps/s",
+        engine["batch_2_ns"] * 1e-9,
+        f"the same engine without Python: {engine['runs']} runs, plant.K varied, best of 5; "
+        f"{engine['batch_1_ns'] / engine['batch_2_ns']:.2f}x one thread")
+    rows.append(("peak memory of that simulate_batch (2 threads)", f"{b2['rss_peak_kib'] / 1024:.1f} MiB", None,
                  f"peak RSS of the whole Python process; {small['rss_peak_kib'] / 1024:.1f} MiB for "
                  f"{small['runs']} runs: memory does not grow with the number of runs beyond their rows"))
 

@@ -39,6 +39,7 @@ fn main() {
         let params = [flexjoint_core::batch::Param::parse("plant.K").unwrap()];
         let columns = [k.as_slice()];
         let source = flexjoint_core::batch::Overrides { base, params: &params, columns: &columns };
+        let mut best_ns = [0.0; 2];
         for threads in [1, 2] {
             let mut best = f64::INFINITY;
             for _ in 0..rounds {
@@ -47,8 +48,10 @@ fn main() {
                 flexjoint_core::batch::run_batch_threads(&source, &mut rows, &Default::default(), threads).unwrap();
                 best = best.min(t0.elapsed().as_secs_f64());
             }
-            println!("batch {threads} thread(s): {:.1} ns per scenario-step (best of {rounds})", best / (k.len() as f64 * 1e4) * 1e9);
+            best_ns[threads - 1] = best / (k.len() as f64 * 1e4) * 1e9;
+            println!("batch {threads} thread(s): {:.1} ns per scenario-step (best of {rounds})", best_ns[threads - 1]);
         }
+        println!("{{\"runs\": {runs}, \"rounds\": {rounds}, \"batch_1_ns\": {:.3}, \"batch_2_ns\": {:.3}}}", best_ns[0], best_ns[1]);
         return;
     }
     let setup = Setup::proposed_both(1e-4, 100_000);
