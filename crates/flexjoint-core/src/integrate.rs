@@ -19,10 +19,26 @@ pub fn stage_times(t: f64, h: f64) -> [f64; 3] {
 /// time-dependent inputs are evaluated once per distinct stage time; the same arithmetic.
 #[inline(always)]
 pub fn rk4_step_staged<const N: usize>(f: impl Fn(usize, &[f64; N]) -> [f64; N], x: &[f64; N], h: f64) -> [f64; N] {
-    let k1 = f(0, x);
-    let k2 = f(1, &axpy(x, 0.5 * h, &k1));
-    let k3 = f(1, &axpy(x, 0.5 * h, &k2));
-    let k4 = f(2, &axpy(x, h, &k3));
+    rk4_step_inputs(|stage| stage, |&stage, xx| f(stage, xx), x, h)
+}
+
+/// [`rk4_step_staged`] with the time-dependent input of each distinct stage time (index as
+/// there) computed by `input(stage)` just before the first stage that needs it; stages 2 and 3
+/// share theirs. The same arithmetic. Computing the inputs there rather than all three up front
+/// keeps them from being held across the stages' calls (libm's sine): the simulation loop ran
+/// 79-81 ns per period with them up front, 75-77 ns this way (`make bench`).
+#[inline(always)]
+pub fn rk4_step_inputs<const N: usize, U>(
+    mut input: impl FnMut(usize) -> U,
+    f: impl Fn(&U, &[f64; N]) -> [f64; N],
+    x: &[f64; N],
+    h: f64,
+) -> [f64; N] {
+    let k1 = f(&input(0), x);
+    let middle = input(1);
+    let k2 = f(&middle, &axpy(x, 0.5 * h, &k1));
+    let k3 = f(&middle, &axpy(x, 0.5 * h, &k2));
+    let k4 = f(&input(2), &axpy(x, h, &k3));
     let mut out = *x;
     for i in 0..N {
         out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);

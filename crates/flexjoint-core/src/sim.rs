@@ -11,7 +11,7 @@ use crate::disturbance::SharedSines;
 use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
-use crate::integrate::{rk4_step_staged, stage_times};
+use crate::integrate::{rk4_step_inputs, stage_times};
 use crate::plant::{PlantParams, State};
 
 /// Loop settings.
@@ -129,10 +129,16 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
         // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
         let mut j = 0.0;
         for _ in 0..config.substeps {
-            // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h).
-            let d = stage_times(t + j * h, h).map(|stage_t| disturbances.at(stage_t));
+            // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h), each
+            // just before the first stage that needs it.
+            let times = stage_times(t + j * h, h);
             j += 1.0;
-            x = rk4_step_staged(|stage, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[stage][0], xx[3]), d[stage][1]), &x, h);
+            x = rk4_step_inputs(
+                |stage| disturbances.at(times[stage]),
+                |d, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[0], xx[3]), d[1]),
+                &x,
+                h,
+            );
         }
         if !x.iter().all(|v| v.abs() <= config.max_abs) {
             outcome = state_diverged(&x, k + 1, config);
