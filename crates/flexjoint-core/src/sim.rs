@@ -12,7 +12,7 @@ use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_inputs, stage_times};
-use crate::plant::{PlantParams, State};
+use crate::plant::{PlantParams, PlantRates, State};
 
 /// Loop settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -113,7 +113,28 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
 ) -> SimOutcome {
     let disturbances = SharedSines::new(disturbances);
     let plant = plant.rates();
-    let h = config.ts / config.substeps as f64;
+    // The common grid, one RK4 step per period, compiled as a loop of its own without the
+    // substep loop: 75.6 -> 74.0 ns per period (`make bench`, metrics only).
+    if config.substeps == 1 {
+        periods::<_, _, _, true>(&plant, controller, config, &disturbances, sensor, friction, recorder)
+    } else {
+        periods::<_, _, _, false>(&plant, controller, config, &disturbances, sensor, friction, recorder)
+    }
+}
+
+/// The loop of [`run_with`]; `ONE_SUBSTEP` when `config.substeps == 1`.
+#[inline(always)]
+fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
+    plant: &PlantRates,
+    controller: &mut Controller,
+    config: &SimConfig,
+    disturbances: &SharedSines,
+    sensor: &mut S,
+    friction: &F,
+    recorder: &mut R,
+) -> SimOutcome {
+    let substeps = if ONE_SUBSTEP { 1 } else { config.substeps };
+    let h = config.ts / substeps as f64;
     let mut x = config.x0;
     // One exit from the loop (break, then return): with a return in each check the loop ran
     // 6 ns per period slower (`make bench`).
@@ -128,7 +149,7 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
         recorder.record(&Sample { k, t, x: &x, out: &out });
         // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
         let mut j = 0.0;
-        for _ in 0..config.substeps {
+        for _ in 0..substeps {
             // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h), each
             // just before the first stage that needs it.
             let times = stage_times(t + j * h, h);
@@ -242,4 +263,53 @@ impl Recorder for TrajectoryLog {
 #[inline(never)]
 fn log_full(capacity: usize) -> ! {
     panic!("TrajectoryLog is full ({capacity} rows): make it with TrajectoryLog::new(steps, decimate) for the run's steps")
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::control::{ControllerConfig, DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+    use crate::signal::{Signal, Term, TermKind};
+
+    /// The paper's proposed controller and both disturbances, Ts = 1e-3 s, one substep.
+    fn paper_loop(steps: usize) -> (ControllerConfig, SimConfig, Disturbances) {
+        let term = |kind, amplitude, omega| Term { kind, amplitude, omega, phase: 0.0, t0: 0.0 };
+        let controller = ControllerConfig {
+            ts: 1e-3,
+            model: PlantParams::PAPER,
+            b0: 0.11,
+            reference: Signal::new("reference.q_d", &[term(TermKind::Step, 1.0, 0.0)]).unwrap(),
+            link: LinkPd { kp: 1.0, kd: 0.3 },
+            dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
+            gravity_ff: false,
+            motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
+            ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+            tau_max: None,
+        };
+        let sim = SimConfig { ts: 1e-3, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 };
+        let disturbances = Disturbances {
+            tau_f: Signal::new("disturbance.tau_f", &[term(TermKind::Sine, 100.0, 5.0)]).unwrap(),
+            tau_ext: Signal::new("disturbance.tau_ext", &[term(TermKind::Sine, 10.0, 5.0)]).unwrap(),
+        };
+        (controller, sim, disturbances)
+    }
+
+    #[test]
+    fn the_one_substep_loop_is_the_general_loop_bit_for_bit() {
+        let (controller, sim, disturbances) = paper_loop(3000);
+        let shared = SharedSines::new(&disturbances);
+        let rates = PlantParams::PAPER.rates();
+        let mut general = TrajectoryLog::new(sim.steps, 1);
+        let mut c = Controller::new(&controller).unwrap();
+        let general_outcome = periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general);
+        let mut one = TrajectoryLog::new(sim.steps, 1);
+        let mut c = Controller::new(&controller).unwrap();
+        let one_outcome = periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one);
+        assert_eq!(one_outcome, general_outcome);
+        assert_eq!(one.len(), sim.steps);
+        for column in 0..TrajectoryLog::NAMES.len() {
+            let bits = |log: &TrajectoryLog| log.column(column).iter().map(|v| v.to_bits()).collect::<std::vec::Vec<_>>();
+            assert_eq!(bits(&one), bits(&general), "column {}", TrajectoryLog::NAMES[column]);
+        }
+    }
 }
