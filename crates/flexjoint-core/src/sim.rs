@@ -245,13 +245,17 @@ impl Recorder for TrajectoryLog {
             return;
         }
         let row = self.len;
-        if row == self.capacity {
+        if row >= self.capacity {
             log_full(self.capacity);
         }
         let o = s.out;
         let values = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
-        for (column, value) in self.data.chunks_exact_mut(self.capacity).zip(values) {
-            column[row] = value;
+        // Column c's row at c * capacity + row; indexed directly, since splitting the buffer
+        // into columns (`chunks_exact_mut`) cost an integer division per row.
+        let mut at = row;
+        for value in values {
+            self.data[at] = value;
+            at += self.capacity;
         }
         self.len += 1;
     }
