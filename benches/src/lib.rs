@@ -6,7 +6,7 @@
 //! the same order as the engine (`flexjoint_core::run` with a `Metrics` recorder). A test checks
 //! that both give bit-identical states and metrics, so the yardstick measures the same work.
 
-use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+use flexjoint_core::control::MotorLaw;
 use flexjoint_core::{Controller, ControllerConfig, Disturbances, PlantParams, Signal, SimConfig, Term, TermKind};
 
 /// The paper's closed loop with both disturbances: plant and model of Table 2, q_d = 1 rad
@@ -24,21 +24,9 @@ impl Setup {
     /// The proposed controller, both disturbances, control period `ts` for `steps` periods.
     pub fn proposed_both(ts: f64, steps: usize) -> Setup {
         let sine = |amplitude: f64| Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
-        let step = Term { kind: TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
         Setup {
             plant: PlantParams::PAPER,
-            controller: ControllerConfig {
-                ts,
-                model: PlantParams::PAPER,
-                b0: 0.11,
-                reference: Signal::new("reference.q_d", &[step]).unwrap(),
-                link: LinkPd { kp: 1.0, kd: 0.3 },
-                dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-                gravity_ff: false,
-                motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-                ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-                tau_max: None,
-            },
+            controller: ControllerConfig::paper_proposed(ts),
             sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
             disturbances: Disturbances {
                 tau_f: Signal::new("disturbance.tau_f", &[sine(100.0)]).unwrap(),

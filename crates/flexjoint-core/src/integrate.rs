@@ -5,7 +5,7 @@
 #[inline(always)]
 pub fn rk4_step<const N: usize>(f: impl Fn(f64, &[f64; N]) -> [f64; N], t: f64, x: &[f64; N], h: f64) -> [f64; N] {
     let times = stage_times(t, h);
-    rk4_step_staged(|stage, xx| f(times[stage], xx), x, h)
+    rk4_step_inputs(|stage| times[stage], |&stage_t, xx| f(stage_t, xx), x, h)
 }
 
 /// The three distinct stage times of an RK4 step from `t`: t, t + h/2, t + h.
@@ -14,19 +14,12 @@ pub fn stage_times(t: f64, h: f64) -> [f64; 3] {
     [t, t + 0.5 * h, t + h]
 }
 
-/// [`rk4_step`] with the time argument of `f` replaced by the stage index: 0 for t, 1 for
-/// t + h/2 (stages 2 and 3), 2 for t + h ([`stage_times`]). For right-hand sides whose
-/// time-dependent inputs are evaluated once per distinct stage time; the same arithmetic.
-#[inline(always)]
-pub fn rk4_step_staged<const N: usize>(f: impl Fn(usize, &[f64; N]) -> [f64; N], x: &[f64; N], h: f64) -> [f64; N] {
-    rk4_step_inputs(|stage| stage, |&stage, xx| f(stage, xx), x, h)
-}
-
-/// [`rk4_step_staged`] with the time-dependent input of each distinct stage time (index as
-/// there) computed by `input(stage)` just before the first stage that needs it; stages 2 and 3
-/// share theirs. The same arithmetic. Computing the inputs there rather than all three up front
-/// keeps them from being held across the stages' calls (libm's sine): the simulation loop ran
-/// 79-81 ns per period with them up front, 75-77 ns this way (`make bench`).
+/// [`rk4_step`] for a right-hand side `f(input, x)` whose time-dependent input is computed once
+/// per distinct stage time by `input(stage)`: stage 0 for t, 1 for t + h/2 (RK4 stages 2 and 3
+/// share it), 2 for t + h ([`stage_times`]), each just before the first stage that needs it.
+/// The same arithmetic. Computing the inputs there rather than all three up front keeps them
+/// from being held across the stages' calls (libm's sine): the simulation loop ran 79-81 ns
+/// per period with them up front, 75-77 ns this way (`make bench`).
 #[inline(always)]
 pub fn rk4_step_inputs<const N: usize, U>(
     mut input: impl FnMut(usize) -> U,

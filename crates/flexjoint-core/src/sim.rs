@@ -272,28 +272,17 @@ fn log_full(capacity: usize) -> ! {
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
-    use crate::control::{ControllerConfig, DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+    use crate::control::ControllerConfig;
     use crate::signal::{Signal, Term, TermKind};
 
     /// The paper's proposed controller and both disturbances, Ts = 1e-3 s, one substep.
     fn paper_loop(steps: usize) -> (ControllerConfig, SimConfig, Disturbances) {
-        let term = |kind, amplitude, omega| Term { kind, amplitude, omega, phase: 0.0, t0: 0.0 };
-        let controller = ControllerConfig {
-            ts: 1e-3,
-            model: PlantParams::PAPER,
-            b0: 0.11,
-            reference: Signal::new("reference.q_d", &[term(TermKind::Step, 1.0, 0.0)]).unwrap(),
-            link: LinkPd { kp: 1.0, kd: 0.3 },
-            dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
-            gravity_ff: false,
-            motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
-            ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
-            tau_max: None,
-        };
+        let sine = |amplitude| Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
+        let controller = ControllerConfig::paper_proposed(1e-3);
         let sim = SimConfig { ts: 1e-3, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 };
         let disturbances = Disturbances {
-            tau_f: Signal::new("disturbance.tau_f", &[term(TermKind::Sine, 100.0, 5.0)]).unwrap(),
-            tau_ext: Signal::new("disturbance.tau_ext", &[term(TermKind::Sine, 10.0, 5.0)]).unwrap(),
+            tau_f: Signal::new("disturbance.tau_f", &[sine(100.0)]).unwrap(),
+            tau_ext: Signal::new("disturbance.tau_ext", &[sine(10.0)]).unwrap(),
         };
         (controller, sim, disturbances)
     }

@@ -3,7 +3,7 @@
 //! side by side in vector registers and only the sines go one run at a time.
 //!
 //! Each run performs exactly the operations of `PlantRates::derivative` inside
-//! `integrate::rk4_step_staged`, in the same order, with motor friction joining tau_f as in
+//! `integrate::rk4_step_inputs`, in the same order, with motor friction joining tau_f as in
 //! `sim::run_with`: the results are bit for bit those of a single run.
 
 use super::LANES;
@@ -73,7 +73,7 @@ impl PlantLanes {
         }
     }
 
-    /// One RK4 step of length `h` of every lane (`integrate::rk4_step_staged`), with tau_f and
+    /// One RK4 step of length `h` of every lane (`integrate::rk4_step_inputs`), with tau_f and
     /// tau_ext of each lane at the three distinct stage times (index: stage time, then lane).
     #[inline(always)]
     pub fn rk4_step(&mut self, h: f64, tau_f: &[Lanes; 3], tau_ext: &[Lanes; 3]) {
@@ -117,7 +117,7 @@ impl PlantLanes {
     }
 }
 
-/// `x + c y` for every lane, as `integrate::rk4_step_staged`'s axpy.
+/// `x + c y` for every lane, as `integrate::rk4_step_inputs`'s axpy.
 #[inline(always)]
 fn axpy(x: &StateLanes, c: f64, y: &StateLanes) -> StateLanes {
     let mut out = *x;

@@ -51,6 +51,28 @@ pub struct ControllerConfig {
     pub tau_max: Option<f64>,
 }
 
+impl ControllerConfig {
+    /// The paper's proposed composition as `scenarios/paper/proposed_both.toml` sets it: the
+    /// model of Table 2, B0 and the eq. 27 and ISMC gains of the paper, the link PD and DOB of
+    /// docs/tuning.md, q_d = 1 rad from t = 0 (the shared starting point of the tests and
+    /// benchmarks, which change the fields they are about).
+    pub fn paper_proposed(ts: f64) -> ControllerConfig {
+        let step = crate::signal::Term { kind: crate::signal::TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
+        ControllerConfig {
+            ts,
+            model: PlantParams::PAPER,
+            b0: 0.11,
+            reference: Signal::new("reference.q_d", &[step]).expect("one step term"),
+            link: LinkPd { kp: 1.0, kd: 0.3 },
+            dob: Some(DobParams { order: 2, cutoff: 50.0, input: DobInput::Command }),
+            gravity_ff: false,
+            motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
+            ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
+            tau_max: None,
+        }
+    }
+}
+
 /// Signals of one control period (all SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlOutput {
