@@ -24,6 +24,8 @@ pub mod plant;
 pub mod sensor;
 pub mod signal;
 pub mod sim;
+#[cfg(feature = "std")]
+pub mod trajectory;
 
 pub use control::{Controller, ControllerConfig, ControlOutput, Measurement};
 pub use error::ConfigError;

@@ -13,6 +13,8 @@ use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_inputs, stage_times};
 use crate::plant::{PlantParams, PlantRates, State};
+#[cfg(feature = "std")]
+pub use crate::trajectory::TrajectoryLog;
 
 /// Loop settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,98 +177,6 @@ fn state_diverged(x: &State, steps: usize, config: &SimConfig) -> SimOutcome {
     let i = x.iter().position(|v| !(v.abs() <= config.max_abs)).unwrap_or(0);
     let t = steps as f64 * config.ts;
     SimOutcome { steps, divergence: Some(Divergence { t, signal: STATE_NAMES[i], value: x[i] }) }
-}
-
-/// Trajectory log kept in memory, every `decimate`-th period (std only). The buffer is
-/// allocated up front for every period of the run, so recording never allocates; one
-/// column-major buffer rather than a vector per column, so that a row costs 13 stores and one
-/// bound check.
-#[cfg(feature = "std")]
-#[derive(Debug, Clone, PartialEq)]
-pub struct TrajectoryLog {
-    decimate: usize,
-    /// Rows reserved per column.
-    capacity: usize,
-    /// Rows recorded.
-    len: usize,
-    /// Column c, in the order of [`TrajectoryLog::NAMES`], is `data[c * capacity..][..len]`.
-    data: std::vec::Vec<f64>,
-}
-
-#[cfg(feature = "std")]
-impl TrajectoryLog {
-    /// Column names: time, state, then the controller signals of [`ControlOutput`].
-    pub const NAMES: [&'static str; 13] =
-        ["t", "q", "dq", "th", "dth", "q_d", "th_d", "tau", "u0", "u_d", "tau_m", "sigma", "dhat"];
-
-    /// A log with room for `steps` periods recorded every `decimate`-th.
-    pub fn new(steps: usize, decimate: usize) -> Self {
-        let decimate = decimate.max(1);
-        let capacity = steps.div_ceil(decimate);
-        TrajectoryLog { decimate, capacity, len: 0, data: std::vec![0.0; Self::NAMES.len() * capacity] }
-    }
-
-    /// Rows recorded.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// Rows reserved per column.
-    pub fn capacity(&self) -> usize {
-        self.capacity
-    }
-
-    /// Column `c` (index into [`TrajectoryLog::NAMES`]), the rows recorded so far.
-    pub fn column(&self, c: usize) -> &[f64] {
-        &self.data[c * self.capacity..][..self.len]
-    }
-
-    /// Forgets the rows, keeping the buffer for the next run.
-    pub fn clear(&mut self) {
-        self.len = 0;
-    }
-
-    /// The whole buffer, column-major with [`TrajectoryLog::capacity`] rows per column (only
-    /// the first [`TrajectoryLog::len`] of each recorded), for handing it over without a copy.
-    pub fn into_buffer(self) -> std::vec::Vec<f64> {
-        self.data
-    }
-}
-
-#[cfg(feature = "std")]
-impl Recorder for TrajectoryLog {
-    #[inline(always)]
-    fn record(&mut self, s: &Sample) {
-        if self.decimate != 1 && s.k % self.decimate != 0 {
-            return;
-        }
-        let row = self.len;
-        if row >= self.capacity {
-            log_full(self.capacity);
-        }
-        let o = s.out;
-        let values = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
-        // Column c's row at c * capacity + row; indexed directly, since splitting the buffer
-        // into columns (`chunks_exact_mut`) cost an integer division per row.
-        let mut at = row;
-        for value in values {
-            self.data[at] = value;
-            at += self.capacity;
-        }
-        self.len += 1;
-    }
-}
-
-/// More rows than the log was made for: the caller reserved fewer periods than it ran.
-#[cfg(feature = "std")]
-#[cold]
-#[inline(never)]
-fn log_full(capacity: usize) -> ! {
-    panic!("TrajectoryLog is full ({capacity} rows): make it with TrajectoryLog::new(steps, decimate) for the run's steps")
 }
 
 #[cfg(all(test, feature = "std"))]
