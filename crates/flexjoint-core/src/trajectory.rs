@@ -1,6 +1,8 @@
 //! The trajectory log: every `decimate`-th control period of a run kept in memory, one row of
 //! 13 values per period (std only).
 
+use core::mem::{ManuallyDrop, MaybeUninit};
+
 use crate::sim::{Recorder, Sample};
 
 /// How far ahead of the row being written [`TrajectoryLog::record`] asks for the cache lines
@@ -12,16 +14,19 @@ const ROWS_PER_LINE: usize = 8;
 /// Trajectory log kept in memory, every `decimate`-th period (std only). The buffer is
 /// allocated up front for every period of the run, so recording never allocates; one
 /// column-major buffer rather than a vector per column, so that a row costs 13 stores and one
-/// bound check.
-#[derive(Debug, Clone, PartialEq)]
+/// bound check. The buffer is not zeroed first, since each row is written before anything reads
+/// it: zeroing it (10.4 MB for 10^5 periods) made a run with a fresh log cost 1.25-1.29x the
+/// flat loop per period instead of 1.09-1.11x (`flexjoint-bench`, interleaved runs).
+#[derive(Clone)]
 pub struct TrajectoryLog {
     decimate: usize,
     /// Rows reserved per column.
     capacity: usize,
     /// Rows recorded.
     len: usize,
-    /// Column c, in the order of [`TrajectoryLog::NAMES`], is `data[c * capacity..][..len]`.
-    data: std::vec::Vec<f64>,
+    /// Column c, in the order of [`TrajectoryLog::NAMES`], is `data[c * capacity..][..capacity]`;
+    /// its first `len` rows are written, the others not (yet).
+    data: std::vec::Vec<MaybeUninit<f64>>,
 }
 
 impl TrajectoryLog {
@@ -34,7 +39,11 @@ impl TrajectoryLog {
     pub fn new(steps: usize, decimate: usize) -> Self {
         let decimate = decimate.max(1);
         let capacity = steps.div_ceil(decimate);
-        TrajectoryLog { decimate, capacity, len: 0, data: std::vec![0.0; Self::NAMES.len() * capacity] }
+        let size = Self::NAMES.len() * capacity;
+        let mut data = std::vec::Vec::with_capacity(size);
+        // SAFETY: the capacity is reserved, and a MaybeUninit needs no initialisation.
+        unsafe { data.set_len(size) };
+        TrajectoryLog { decimate, capacity, len: 0, data }
     }
 
     /// Rows recorded.
@@ -53,7 +62,9 @@ impl TrajectoryLog {
 
     /// Column `c` (index into [`TrajectoryLog::NAMES`]), the rows recorded so far.
     pub fn column(&self, c: usize) -> &[f64] {
-        &self.data[c * self.capacity..][..self.len]
+        let rows = &self.data[c * self.capacity..][..self.len];
+        // SAFETY: `record` wrote every row below `len`, and MaybeUninit<f64> has f64's layout.
+        unsafe { &*(rows as *const [MaybeUninit<f64>] as *const [f64]) }
     }
 
     /// Forgets the rows, keeping the buffer for the next run.
@@ -61,10 +72,18 @@ impl TrajectoryLog {
         self.len = 0;
     }
 
-    /// The whole buffer, column-major with [`TrajectoryLog::capacity`] rows per column (only
-    /// the first [`TrajectoryLog::len`] of each recorded), for handing it over without a copy.
-    pub fn into_buffer(self) -> std::vec::Vec<f64> {
-        self.data
+    /// The whole buffer, column-major with [`TrajectoryLog::capacity`] rows per column (the
+    /// first [`TrajectoryLog::len`] of each recorded, the others NaN), for handing it over
+    /// without a copy.
+    pub fn into_buffer(mut self) -> std::vec::Vec<f64> {
+        for column in self.data.chunks_exact_mut(self.capacity.max(1)) {
+            column[self.len..].fill(MaybeUninit::new(f64::NAN));
+        }
+        let mut data = ManuallyDrop::new(self.data);
+        // SAFETY: every element is written now (the recorded rows, then NaN), MaybeUninit<f64>
+        // has f64's layout, and pointer, length and capacity come from that one vector, which
+        // `ManuallyDrop` keeps from being freed twice.
+        unsafe { std::vec::Vec::from_raw_parts(data.as_mut_ptr().cast::<f64>(), data.len(), data.capacity()) }
     }
 
     /// Asks the cache for the line that row `row + PREFETCH_ROWS_AHEAD` of each column falls in.
@@ -111,10 +130,25 @@ impl Recorder for TrajectoryLog {
         // into columns (`chunks_exact_mut`) cost an integer division per row.
         let mut at = row;
         for value in values {
-            self.data[at] = value;
+            self.data[at] = MaybeUninit::new(value);
             at += self.capacity;
         }
         self.len += 1;
+    }
+}
+
+/// The log's shape and the number of rows, not the values (10^6 of them for a long run).
+impl core::fmt::Debug for TrajectoryLog {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("TrajectoryLog").field("decimate", &self.decimate).field("capacity", &self.capacity).field("len", &self.len).finish()
+    }
+}
+
+/// Equal logs have the same shape and the same recorded rows (the rows not yet written do not count).
+impl PartialEq for TrajectoryLog {
+    fn eq(&self, other: &Self) -> bool {
+        (self.decimate, self.capacity, self.len) == (other.decimate, other.capacity, other.len)
+            && (0..Self::NAMES.len()).all(|c| self.column(c) == other.column(c))
     }
 }
 
@@ -159,6 +193,36 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn the_handed_over_buffer_is_the_recorded_rows_then_nan() {
+        let mut log = TrajectoryLog::new(10, 1);
+        for k in 0..4 {
+            record_period(&mut log, k);
+        }
+        let buffer = log.into_buffer();
+        assert_eq!(buffer.len(), 13 * 10);
+        for (c, column) in buffer.chunks_exact(10).enumerate() {
+            let recorded: std::vec::Vec<f64> = (0..4).map(|k| value(k, c)).collect();
+            assert_eq!(&column[..4], recorded.as_slice(), "column {}", TrajectoryLog::NAMES[c]);
+            assert!(column[4..].iter().all(|v| v.is_nan()), "column {}: {:?}", TrajectoryLog::NAMES[c], &column[4..]);
+        }
+    }
+
+    #[test]
+    fn a_cleared_log_records_its_next_run_from_the_first_row() {
+        let mut log = TrajectoryLog::new(5, 1);
+        for k in 0..5 {
+            record_period(&mut log, k);
+        }
+        log.clear();
+        assert!(log.is_empty());
+        for k in 10..12 {
+            record_period(&mut log, k);
+        }
+        assert_eq!(log.column(0), &[value(10, 0), value(11, 0)]);
+        assert_eq!(log.column(12), &[value(10, 12), value(11, 12)]);
     }
 
     #[test]
