@@ -6,7 +6,7 @@ use core::mem::{ManuallyDrop, MaybeUninit};
 use crate::sim::{Recorder, Sample};
 
 /// How far ahead of the row being written [`TrajectoryLog::record`] asks for the cache lines
-/// of every column: 64 rows, eight lines. 32 to 128 measured the same; 256 was slower.
+/// of every column: 64 rows, eight lines. 24 to 128 measured the same; 256 was slower.
 const PREFETCH_ROWS_AHEAD: usize = 64;
 /// f64 values in a 64-byte cache line: a column needs a new line every 8 rows.
 const ROWS_PER_LINE: usize = 8;
@@ -39,7 +39,8 @@ impl TrajectoryLog {
     pub fn new(steps: usize, decimate: usize) -> Self {
         let decimate = decimate.max(1);
         let capacity = steps.div_ceil(decimate);
-        let size = Self::NAMES.len() * capacity;
+        // Checked, since `record` writes unchecked within 13 * capacity.
+        let size = Self::NAMES.len().checked_mul(capacity).unwrap_or_else(|| log_too_large(steps));
         let mut data = std::vec::Vec::with_capacity(size);
         // SAFETY: the capacity is reserved, and a MaybeUninit needs no initialisation.
         unsafe { data.set_len(size) };
@@ -144,7 +145,11 @@ impl Recorder for TrajectoryLog {
 /// The log's shape and the number of rows, not the values (10^6 of them for a long run).
 impl core::fmt::Debug for TrajectoryLog {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("TrajectoryLog").field("decimate", &self.decimate).field("capacity", &self.capacity).field("len", &self.len).finish()
+        f.debug_struct("TrajectoryLog")
+            .field("decimate", &self.decimate)
+            .field("capacity", &self.capacity)
+            .field("len", &self.len)
+            .finish()
     }
 }
 
@@ -154,6 +159,13 @@ impl PartialEq for TrajectoryLog {
         (self.decimate, self.capacity, self.len) == (other.decimate, other.capacity, other.len)
             && (0..Self::NAMES.len()).all(|c| self.column(c) == other.column(c))
     }
+}
+
+/// A log whose buffer would not even be addressable.
+#[cold]
+#[inline(never)]
+fn log_too_large(steps: usize) -> ! {
+    panic!("TrajectoryLog::new: {steps} periods of 13 values do not fit in memory; log every n-th period (decimate) or fewer periods")
 }
 
 /// More rows than the log was made for: the caller reserved fewer periods than it ran.
@@ -227,6 +239,12 @@ mod tests {
         }
         assert_eq!(log.column(0), &[value(10, 0), value(11, 0)]);
         assert_eq!(log.column(12), &[value(10, 12), value(11, 12)]);
+    }
+
+    #[test]
+    #[should_panic(expected = "do not fit in memory")]
+    fn a_log_beyond_the_address_space_is_refused_before_allocating() {
+        TrajectoryLog::new(usize::MAX / 4, 1);
     }
 
     #[test]
