@@ -7,7 +7,7 @@
 //! that both give bit-identical states and metrics, so the yardstick measures the same work.
 
 use flexjoint_core::control::MotorLaw;
-use flexjoint_core::{Controller, ControllerConfig, Disturbances, PlantParams, Signal, SimConfig, Term, TermKind};
+use flexjoint_core::{Controller, ControllerConfig, Disturbances, PlantParams, SimConfig};
 
 /// The paper's closed loop with both disturbances: plant and model of Table 2, q_d = 1 rad
 /// step, tau_f = 100 sin 5t, tau_ext = 10 sin 5t, the gains of `scenarios/paper/proposed_both.toml`.
@@ -23,15 +23,11 @@ pub struct Setup {
 impl Setup {
     /// The proposed controller, both disturbances, control period `ts` for `steps` periods.
     pub fn proposed_both(ts: f64, steps: usize) -> Setup {
-        let sine = |amplitude: f64| Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
         Setup {
             plant: PlantParams::PAPER,
             controller: ControllerConfig::paper_proposed(ts),
             sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
-            disturbances: Disturbances {
-                tau_f: Signal::new("disturbance.tau_f", &[sine(100.0)]).unwrap(),
-                tau_ext: Signal::new("disturbance.tau_ext", &[sine(10.0)]).unwrap(),
-            },
+            disturbances: Disturbances::paper_both(),
             window_start: 2.0,
         }
     }

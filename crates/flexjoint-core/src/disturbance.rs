@@ -7,7 +7,7 @@
 //! signal then scales by its own amplitude.
 
 use crate::math::sin;
-use crate::signal::{Signal, TermKind, MAX_TERMS};
+use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
 
 /// The disturbance torques of eq. 1.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -16,6 +16,18 @@ pub struct Disturbances {
     pub tau_f: Signal,
     /// Mismatched (link-side) disturbance tau_ext(t) [N m].
     pub tau_ext: Signal,
+}
+
+impl Disturbances {
+    /// Both disturbances of the paper's Section IV, as `scenarios/paper/proposed_both.toml`
+    /// sets them: tau_f = 100 sin 5t, tau_ext = 10 sin 5t [N m].
+    pub fn paper_both() -> Disturbances {
+        let sine = |field, amplitude| {
+            let term = Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
+            Signal::new(field, &[term]).expect("one sine term")
+        };
+        Disturbances { tau_f: sine("disturbance.tau_f", 100.0), tau_ext: sine("disturbance.tau_ext", 10.0) }
+    }
 }
 
 /// Most distinct sine arguments: every term of both signals.
@@ -107,8 +119,8 @@ impl SharedSines {
     /// Index of the carrier with this argument, added if new. Equal means equal bits: the same
     /// sine, bit for bit.
     fn carrier_index(&mut self, omega: f64, t0: f64, phase: f64) -> usize {
-        let key = [omega.to_bits(), t0.to_bits(), phase.to_bits()];
-        let known = self.carriers[..self.n_carriers].iter().position(|c| [c.omega.to_bits(), c.t0.to_bits(), c.phase.to_bits()] == key);
+        let key = argument_bits(omega, t0, phase);
+        let known = self.carriers[..self.n_carriers].iter().position(|c| c.argument_bits() == key);
         known.unwrap_or_else(|| {
             self.carriers[self.n_carriers] = Carrier { omega, t0, phase, amplitude: [0.0; 2], present: [false; 2] };
             self.n_carriers += 1;
@@ -160,9 +172,11 @@ impl SharedSines {
 
     /// Whether `other` has the same sine arguments, so that it can share these sines.
     pub fn same_sines(&self, other: &SharedSines) -> bool {
-        let key = |c: &Carrier| [c.omega.to_bits(), c.t0.to_bits(), c.phase.to_bits()];
         self.n_carriers == other.n_carriers
-            && self.carriers[..self.n_carriers].iter().zip(&other.carriers[..other.n_carriers]).all(|(a, b)| key(a) == key(b))
+            && self.carriers[..self.n_carriers]
+                .iter()
+                .zip(&other.carriers[..other.n_carriers])
+                .all(|(a, b)| a.argument_bits() == b.argument_bits())
     }
 
     /// T-eq. 19 with loops over the levels and carriers, the sines given or computed here. A
@@ -207,7 +221,16 @@ fn one_sine(c: &Carrier, s: f64, t: f64) -> [f64; 2] {
     }
 }
 
+/// A sine argument omega (t - t0) + phase as bits: equal bits, the same sine bit for bit.
+fn argument_bits(omega: f64, t0: f64, phase: f64) -> [u64; 3] {
+    [omega.to_bits(), t0.to_bits(), phase.to_bits()]
+}
+
 impl Carrier {
+    fn argument_bits(&self) -> [u64; 3] {
+        argument_bits(self.omega, self.t0, self.phase)
+    }
+
     #[inline(always)]
     fn sine(&self, t: f64) -> f64 {
         sin(self.omega * (t - self.t0) + self.phase)

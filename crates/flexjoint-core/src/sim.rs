@@ -183,18 +183,12 @@ fn state_diverged(x: &State, steps: usize, config: &SimConfig) -> SimOutcome {
 mod tests {
     use super::*;
     use crate::control::ControllerConfig;
-    use crate::signal::{Signal, Term, TermKind};
 
     /// The paper's proposed controller and both disturbances, Ts = 1e-3 s, one substep.
     fn paper_loop(steps: usize) -> (ControllerConfig, SimConfig, Disturbances) {
-        let sine = |amplitude| Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
         let controller = ControllerConfig::paper_proposed(1e-3);
         let sim = SimConfig { ts: 1e-3, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 };
-        let disturbances = Disturbances {
-            tau_f: Signal::new("disturbance.tau_f", &[sine(100.0)]).unwrap(),
-            tau_ext: Signal::new("disturbance.tau_ext", &[sine(10.0)]).unwrap(),
-        };
-        (controller, sim, disturbances)
+        (controller, sim, Disturbances::paper_both())
     }
 
     #[test]

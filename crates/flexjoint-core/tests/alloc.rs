@@ -11,7 +11,7 @@ use flexjoint_core::control::{IsmcParams, Switching};
 use flexjoint_core::sensor::{Sensor, SensorParams};
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sim::{run_with, TrajectoryLog};
-use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
+use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, SimConfig};
 
 struct Counting;
 
@@ -42,17 +42,9 @@ fn allocations_in(body: impl FnOnce()) -> usize {
     ALLOCATIONS.with(|n| n.get()) - before
 }
 
-fn sine(field: &'static str, amplitude: f64) -> Signal {
-    Signal::new(field, &[Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 }]).unwrap()
-}
-
 /// The paper's proposed controller (DOB + IDA-PBC eq. 27 + ISMC), q_d = 1 rad, with a torque limit.
 fn proposed(ts: f64, switching: Switching) -> ControllerConfig {
     ControllerConfig { ismc: Some(IsmcParams { d_max: 110.0, switching }), tau_max: Some(500.0), ..common::proposed(ts) }
-}
-
-fn both() -> Disturbances {
-    Disturbances { tau_f: sine("disturbance.tau_f", 100.0), tau_ext: sine("disturbance.tau_ext", 10.0) }
 }
 
 #[test]
@@ -75,7 +67,7 @@ fn controller_step_does_not_allocate() {
 fn simulation_steps_do_not_allocate() {
     let steps = 20_000;
     let sim = SimConfig { ts: 1e-4, substeps: 2, steps, x0: [0.0; 4], max_abs: 1e6 };
-    let disturbances = both();
+    let disturbances = Disturbances::paper_both();
     // Metrics only.
     let mut controller = Controller::new(&proposed(1e-4, Switching::Sign)).unwrap();
     let mut metrics = Metrics::new(0.5, 1e-4);

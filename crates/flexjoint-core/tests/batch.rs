@@ -15,7 +15,7 @@ fn spec(ts: f64, steps: usize) -> RunSpec {
         plant: PlantParams::PAPER,
         controller: common::proposed(ts),
         sim: SimConfig { ts, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
-        disturbances: Disturbances { tau_f: sine("disturbance.tau_f", 100.0, 5.0), tau_ext: sine("disturbance.tau_ext", 10.0, 5.0) },
+        disturbances: Disturbances::paper_both(),
         window_start: 0.5,
         sensor: SensorParams::IDEAL,
         friction: None,

@@ -86,3 +86,12 @@ fn sharing_needs_equal_sine_arguments() {
     assert!(a.same_sines(&b));
     assert!(!a.same_sines(&c));
 }
+
+#[test]
+fn the_papers_disturbances_are_100_and_10_sin_5t() {
+    let d = Disturbances::paper_both();
+    for t in times() {
+        assert_eq!(d.tau_f.value(t), 100.0 * (5.0 * t).sin(), "tau_f at t = {t}");
+        assert_eq!(d.tau_ext.value(t), 10.0 * (5.0 * t).sin(), "tau_ext at t = {t}");
+    }
+}
