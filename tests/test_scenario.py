@@ -30,7 +30,7 @@ def test_defaults_are_the_papers():
     s = fj.scenario_from_dict({})
     assert (s.get("sim.Ts"), s.get("sim.substeps"), s.get("sim.T")) == (1e-4, 1, 10.0)
     assert s.get("controller.B0") == 0.11 and s.get("controller.ismc.d_max") == 110.0
-    assert s.data["reference"]["q_d"] == [{"kind": "step", "amplitude": 1.0, "omega": 0.0, "phase": 0.0, "t0": 0.0}]
+    assert s.data["reference"]["q_d"] == [{"kind": "step", "amplitude": 1.0, "omega": 0.0, "phase": 0.0, "t0": 0.0, "duration": 0.0}]
 
 
 @pytest.mark.parametrize("raw, key", [

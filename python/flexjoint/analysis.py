@@ -33,13 +33,13 @@ OUTPUTS = ["e", "th_d", "tau_m"]
 
 
 def reference_value(scenario: Scenario) -> float:
-    """The steady part of the reference q_d (constants and steps; sine terms left out) [rad]."""
-    return float(sum(t["amplitude"] for t in scenario.get("reference.q_d") if t["kind"] in ("constant", "step")))
+    """The steady part of the reference q_d (its final value without the sine terms) [rad]."""
+    return _steady(scenario, "reference.q_d")
 
 
 def _steady(scenario: Scenario, key: str) -> float:
-    """The constant part of a signal (its constant and step terms)."""
-    return float(sum(t["amplitude"] for t in scenario.get(key) if t["kind"] in ("constant", "step")))
+    """The final value of a signal without its sines: its constant, step and quintic terms."""
+    return float(sum(t["amplitude"] for t in scenario.get(key) if t["kind"] in ("constant", "step", "quintic")))
 
 
 def equilibrium(scenario: Scenario) -> dict:

@@ -112,8 +112,8 @@ def _override_field(scenario: Scenario, path: str):
     m = _TERM_PATH.match(path)
     if m:
         signal, index, key = m.group(1), int(m.group(2) or 0), m.group(3)
-        if key not in ("amplitude", "omega", "phase", "t0"):
-            raise ScenarioError(f"{where}: a signal term's numbers are amplitude, omega, phase, t0")
+        if key not in ("amplitude", "omega", "phase", "t0", "duration"):
+            raise ScenarioError(f"{where}: a signal term's numbers are amplitude, omega, phase, t0, duration")
         table, name = _SIGNALS[signal]
         terms = scenario.data[table][name]
         if index >= len(terms):

@@ -121,6 +121,9 @@ SCHEMA: dict[str, dict[str, Field]] = {
     },
     "actuator": {
         "tau_max": _number(None, _positive, "finite numbers > 0", "motor torque limit [N m] (default: none)"),
+        "reference_rate": _number(2.0, _positive, "finite numbers > 0",
+                                  "with tau_max: how fast the realisable reference returns to q_d after a clip "
+                                  "[rad/s] (T-eq. 50)"),
     },
     "montecarlo": {
         "vary": Field("vary", [], doc="parameters drawn per run: a list of {key, dist, fraction}"),
@@ -164,12 +167,16 @@ SCHEMA: dict[str, dict[str, Field]] = {
 #: Keys of the idapbc table that belong to each law.
 LAW_KEYS = {"paper": ("Kp_prime", "Kd", "Kf"), "matched": ("Kp", "r4", "r5")}
 
+#: Shapes of a signal term (docs/scenarios.md, "Signals").
+TERM_KINDS = ("constant", "step", "sine", "quintic")
+
 _TERM_KEYS = {
-    "kind": Field("str", REQUIRED, lambda v: v in ("constant", "step", "sine"), "constant, step, sine"),
+    "kind": Field("str", REQUIRED, lambda v: v in TERM_KINDS, ", ".join(TERM_KINDS)),
     "amplitude": _number(REQUIRED),
     "omega": _number(0.0),
     "phase": _number(0.0),
     "t0": _number(0.0),
+    "duration": _number(0.0, _non_negative, "finite numbers >= 0", "length of a quintic move [s] (> 0 for a quintic)"),
 }
 
 
@@ -194,7 +201,7 @@ def _signal(path: str, value: Any, number_kind: str) -> list[dict]:
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if not math.isfinite(value):
             raise ScenarioError(f"{path} = {value!r}: allowed values are finite numbers")
-        return [{"kind": number_kind, "amplitude": float(value), "omega": 0.0, "phase": 0.0, "t0": 0.0}]
+        return [{"kind": number_kind, "amplitude": float(value), "omega": 0.0, "phase": 0.0, "t0": 0.0, "duration": 0.0}]
     if not isinstance(value, list):
         raise ScenarioError(f"{path}: expected a number or a list of terms, got {type(value).__name__}")
     if len(value) > 8:
@@ -207,6 +214,9 @@ def _signal(path: str, value: Any, number_kind: str) -> list[dict]:
         terms.append(_table(where, term, _TERM_KEYS))
         if terms[-1]["kind"] == "sine" and "omega" not in term:
             raise ScenarioError(f"{where}.omega: missing (a sine needs its angular frequency [rad/s])")
+        if terms[-1]["kind"] == "quintic" and not terms[-1]["duration"] > 0:
+            raise ScenarioError(f"{where}.duration = {terms[-1]['duration']!r}: a quintic needs its duration; "
+                                "allowed values are finite numbers > 0 [s]")
     return terms
 
 
@@ -396,7 +406,7 @@ class Scenario:
                 "gains": {k: s["controller.idapbc"][k] for k in LAW_KEYS[law]},
                 "ismc": ({k: ismc[k] for k in ("d_max", "switching", "phi", "k1", "k2")}
                          if ismc["enabled"] else None),
-                "tau_max": s["actuator"]["tau_max"],
+                "tau_max": s["actuator"]["tau_max"], "reference_rate": s["actuator"]["reference_rate"],
             },
             "reference": s["reference"]["q_d"],
             "tau_f": s["disturbance"]["tau_f"],

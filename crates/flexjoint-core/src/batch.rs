@@ -167,7 +167,7 @@ pub enum Param {
     /// `sim.metrics_from`.
     MetricsFrom,
     /// A term of a signal: `which` 0 = reference.q_d, 1 = disturbance.tau_f,
-    /// 2 = disturbance.tau_ext; `field` 0..4 = amplitude, omega, phase, t0.
+    /// 2 = disturbance.tau_ext; `field` 0..5 = amplitude, omega, phase, t0, duration.
     Term { which: u8, term: u8, field: u8 },
 }
 
@@ -176,7 +176,7 @@ const PLANT_PATHS: [&str; 5] = ["plant.M", "plant.mgl", "plant.K", "plant.D", "p
 const MODEL_PATHS: [&str; 5] = ["model.M", "model.mgl", "model.K", "model.D", "model.B"];
 const INITIAL_PATHS: [&str; 4] = ["initial.q", "initial.dq", "initial.th", "initial.dth"];
 const SIGNAL_PATHS: [&str; 3] = ["reference.q_d", "disturbance.tau_f", "disturbance.tau_ext"];
-const TERM_FIELDS: [&str; 4] = ["amplitude", "omega", "phase", "t0"];
+const TERM_FIELDS: [&str; 5] = ["amplitude", "omega", "phase", "t0", "duration"];
 
 impl Param {
     /// Parses a scenario path; `None` if it names no parameter that can vary within a batch
@@ -369,7 +369,7 @@ impl Param {
                 }
                 terms[..n].copy_from_slice(signal.terms());
                 let t = &mut terms[term as usize];
-                *[&mut t.amplitude, &mut t.omega, &mut t.phase, &mut t.t0][field as usize] = value;
+                *[&mut t.amplitude, &mut t.omega, &mut t.phase, &mut t.t0, &mut t.duration][field as usize] = value;
                 *signal = Signal::new(SIGNAL_PATHS[which as usize], &terms[..n])?;
             }
         }

@@ -23,8 +23,7 @@ impl Disturbances {
     /// sets them: tau_f = 100 sin 5t, tau_ext = 10 sin 5t [N m].
     pub fn paper_both() -> Disturbances {
         let sine = |field, amplitude| {
-            let term = Term { kind: TermKind::Sine, amplitude, omega: 5.0, phase: 0.0, t0: 0.0 };
-            Signal::new(field, &[term]).expect("one sine term")
+            Signal::new(field, &[Term::sine(amplitude, 5.0)]).expect("one sine term")
         };
         Disturbances { tau_f: sine("disturbance.tau_f", 100.0), tau_ext: sine("disturbance.tau_ext", 10.0) }
     }
@@ -46,13 +45,6 @@ struct Carrier {
     present: [bool; 2],
 }
 
-/// A constant or step term.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Level {
-    /// Start time; -inf for a constant.
-    t0: f64,
-    amplitude: f64,
-}
 
 /// The sines of one time, indexed by carrier (0 before a carrier's t0).
 pub type Sines = [f64; MAX_SINES];
@@ -77,8 +69,8 @@ enum Form {
 pub struct SharedSines {
     carriers: [Carrier; MAX_SINES],
     n_carriers: usize,
-    /// Constant and step terms of tau_f (index 0) and tau_ext (index 1).
-    levels: [[Level; MAX_TERMS]; 2],
+    /// Terms without a sine (constant, step, quintic) of tau_f (index 0) and tau_ext (index 1).
+    levels: [[Term; MAX_TERMS]; 2],
     n_levels: [usize; 2],
     form: Form,
 }
@@ -88,7 +80,7 @@ impl SharedSines {
         let mut out = SharedSines {
             carriers: [Carrier { omega: 0.0, t0: 0.0, phase: 0.0, amplitude: [0.0; 2], present: [false; 2] }; MAX_SINES],
             n_carriers: 0,
-            levels: [[Level { t0: 0.0, amplitude: 0.0 }; MAX_TERMS]; 2],
+            levels: [[Term::ZERO; MAX_TERMS]; 2],
             n_levels: [0; 2],
             form: Form::General,
         };
@@ -100,9 +92,8 @@ impl SharedSines {
                         out.carriers[c].amplitude[i] += term.amplitude;
                         out.carriers[c].present[i] = true;
                     }
-                    TermKind::Constant | TermKind::Step => {
-                        let t0 = if term.kind == TermKind::Constant { f64::NEG_INFINITY } else { term.t0 };
-                        out.levels[i][out.n_levels[i]] = Level { t0, amplitude: term.amplitude };
+                    TermKind::Constant | TermKind::Step | TermKind::Quintic => {
+                        out.levels[i][out.n_levels[i]] = *term;
                         out.n_levels[i] += 1;
                     }
                 }
@@ -197,13 +188,14 @@ impl SharedSines {
         out
     }
 
-    /// The constant and step terms of both signals at `t`, each sum from -0.0.
+    /// The terms without a sine (constant, step, quintic) of both signals at `t`, each sum
+    /// from -0.0.
     #[inline(always)]
     fn levels_at(&self, t: f64) -> [f64; 2] {
         let mut out = [-0.0; 2];
         for (sum, (levels, &n)) in out.iter_mut().zip(self.levels.iter().zip(&self.n_levels)) {
             for level in &levels[..n] {
-                *sum += if t >= level.t0 { level.amplitude } else { 0.0 };
+                *sum += level.value(t);
             }
         }
         out

@@ -7,7 +7,7 @@ use flexjoint_core::sensor::SensorParams;
 use flexjoint_core::{run, Controller, Disturbances, Metrics, PlantParams, Signal, SimConfig, Term, TermKind};
 
 fn sine(field: &'static str, amplitude: f64, omega: f64) -> Signal {
-    Signal::new(field, &[Term { kind: TermKind::Sine, amplitude, omega, phase: 0.0, t0: 0.0 }]).unwrap()
+    Signal::new(field, &[Term::sine(amplitude, omega)]).unwrap()
 }
 
 fn spec(ts: f64, steps: usize) -> RunSpec {
@@ -113,10 +113,10 @@ fn many_term_disturbances_equal_single_runs() {
     // general evaluation, shared across runs whose amplitudes and step levels differ.
     let terms = |amp: f64, step: f64| {
         [
-            Term { kind: TermKind::Constant, amplitude: 2.0, omega: 0.0, phase: 0.0, t0: 0.0 },
-            Term { kind: TermKind::Sine, amplitude: amp, omega: 5.0, phase: 0.0, t0: 0.0 },
-            Term { kind: TermKind::Step, amplitude: step, omega: 0.0, phase: 0.0, t0: 0.4 },
-            Term { kind: TermKind::Sine, amplitude: 3.0, omega: 40.0, phase: 1.0, t0: 0.25 },
+            Term { kind: TermKind::Constant, amplitude: 2.0, omega: 0.0, phase: 0.0, t0: 0.0, duration: 0.0 },
+            Term { kind: TermKind::Sine, amplitude: amp, omega: 5.0, phase: 0.0, t0: 0.0, duration: 0.0 },
+            Term { kind: TermKind::Step, amplitude: step, omega: 0.0, phase: 0.0, t0: 0.4, duration: 0.0 },
+            Term { kind: TermKind::Sine, amplitude: 3.0, omega: 40.0, phase: 1.0, t0: 0.25, duration: 0.0 },
         ]
     };
     let specs: Vec<RunSpec> = (0..21)

@@ -109,3 +109,63 @@ fn model_errors_name_the_model_table() {
     cfg.model.k = -1.0;
     assert_eq!(Controller::new(&cfg).unwrap_err().field, "model.K");
 }
+
+#[test]
+fn quintic_term_is_the_minimum_jerk_move() {
+    use flexjoint_core::{Signal, Term, TermKind};
+    let term = Term { kind: TermKind::Quintic, amplitude: 2.0, omega: 0.0, phase: 0.0, t0: 1.0, duration: 0.5 };
+    let s = Signal::new("reference.q_d", &[term]).unwrap();
+    // T-eq. 48 at r = 0, 1/2, 1 and outside the move: 0, A/2, A; velocity 0, 15 A/(8 T), 0.
+    assert_eq!((s.value(0.0), s.derivative(0.0)), (0.0, 0.0));
+    assert_eq!((s.value(1.0), s.derivative(1.0)), (0.0, 0.0));
+    close(s.value(1.25), 1.0);
+    close(s.derivative(1.25), 15.0 * 2.0 / (8.0 * 0.5));
+    assert_eq!((s.value(1.5), s.derivative(1.5)), (2.0, 0.0));
+    assert_eq!((s.value(7.0), s.derivative(7.0)), (2.0, 0.0));
+    // the derivative is the value's slope (central differences, error O(h^2))
+    for k in 0..50 {
+        let t = 1.0 + 0.5 * (k as f64 + 0.5) / 50.0;
+        let h = 1e-6;
+        let slope = (s.value(t + h) - s.value(t - h)) / (2.0 * h);
+        assert!((slope - s.derivative(t)).abs() < 1e-6, "t = {t}: {slope} vs {}", s.derivative(t));
+    }
+    let no_duration = Term { duration: 0.0, ..term };
+    assert_eq!(Signal::new("reference.q_d", &[no_duration]).unwrap_err().field, "reference.q_d");
+}
+
+/// The paper's proposed controller with a stiff motor law (|K_p'| = 1e5 N m/rad): a step of
+/// q_d asks for about 10^5 N m.
+fn stiff(tau_max: Option<f64>) -> ControllerConfig {
+    ControllerConfig {
+        motor: MotorLaw::Paper { kp_prime: -1e5, kd: -200.0, kf: 0.0 },
+        link: LinkPd { kp: 5.0, kd: 0.3 },
+        tau_max,
+        ..common::proposed(1e-4)
+    }
+}
+
+#[test]
+fn under_the_limit_the_conditioned_step_is_the_unlimited_step() {
+    // A limit never reached changes nothing, bit for bit (T-eq. 50 with nothing clipped).
+    let mut free = Controller::new(&stiff(None)).unwrap();
+    let mut limited = Controller::new(&stiff(Some(1e9))).unwrap();
+    for k in 0..2000 {
+        let t = k as f64 * 1e-4;
+        let x = [0.3 * (7.0 * t).sin(), 0.1, 0.2 * (3.0 * t).cos(), -0.4];
+        assert_eq!(free.step(t, &x), limited.step(t, &x), "period {k}");
+    }
+}
+
+#[test]
+fn after_a_clip_the_reference_returns_to_q_d_at_the_reference_rate() {
+    let mut c = Controller::new(&stiff(Some(700.0))).unwrap();
+    let rest = [0.0; 4];
+    let first = c.step(0.0, &rest);
+    assert_eq!(first.tau_m, 700.0, "the step clips");
+    // At rest, the realisable reference is the one whose link command gives the applied torque:
+    // close to q = 0, far from q_d = 1. From there it approaches q_d by 2 rad/s x Ts per period,
+    // so th_c (= th_d here, dhat = 0 at rest) stays near the measured angles, not near 6 rad.
+    let second = c.step(1e-4, &rest);
+    assert!(second.th_d.abs() < 0.01, "th_d {} after a clip", second.th_d);
+    assert!(second.tau_m.abs() <= 700.0);
+}

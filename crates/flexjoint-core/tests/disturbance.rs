@@ -5,7 +5,7 @@ use flexjoint_core::disturbance::SharedSines;
 use flexjoint_core::{Disturbances, Signal, Term, TermKind};
 
 fn term(kind: TermKind, amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
-    Term { kind, amplitude, omega, phase, t0 }
+    Term { kind, amplitude, omega, phase, t0, duration: 0.0 }
 }
 
 fn sine(amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {

@@ -69,7 +69,8 @@ fn signal(terms: Vec<Bound<PyDict>>, field: &'static str) -> PyResult<Signal> {
             "constant" => TermKind::Constant,
             "step" => TermKind::Step,
             "sine" => TermKind::Sine,
-            other => return Err(PyValueError::new_err(format!("{field}.kind = {other:?}: allowed values are constant, step, sine"))),
+            "quintic" => TermKind::Quintic,
+            other => return Err(PyValueError::new_err(format!("{field}.kind = {other:?}: allowed values are constant, step, sine, quintic"))),
         };
         parsed.push(Term {
             kind,
@@ -77,6 +78,7 @@ fn signal(terms: Vec<Bound<PyDict>>, field: &'static str) -> PyResult<Signal> {
             omega: item(term, "omega", field)?,
             phase: item(term, "phase", field)?,
             t0: item(term, "t0", field)?,
+            duration: item(term, "duration", field)?,
         });
     }
     Signal::new(field, &parsed).map_err(config_error)
@@ -145,6 +147,7 @@ pub fn spec(dict: &Bound<PyDict>) -> PyResult<RunSpec> {
         motor: motor_law(&c)?,
         ismc: ismc_params(&c)?,
         tau_max: item(&c, "tau_max", "actuator")?,
+        reference_rate: item(&c, "reference_rate", "actuator")?,
     };
     let disturbances = Disturbances {
         tau_f: signal(item(dict, "tau_f", "scenario")?, "disturbance.tau_f")?,

@@ -31,7 +31,7 @@ GRAVITY = 9.81
 
 
 def _signal(terms):
-    """A Python function for a scenario signal (constant, step and sine terms)."""
+    """A Python function for a scenario signal (constant, step, sine and quintic terms)."""
 
     def value(t: float) -> float:
         v = 0.0
@@ -39,6 +39,9 @@ def _signal(terms):
             kind, a = term["kind"], term["amplitude"]
             if kind == "constant":
                 v += a
+            elif kind == "quintic":  # T-eq. 48
+                r = min(max((t - term["t0"]) / term["duration"], 0.0), 1.0)
+                v += a * r**3 * (10 - 15 * r + 6 * r**2)
             elif t >= term["t0"]:
                 v += a if kind == "step" else a * math.sin(term["omega"] * (t - term["t0"]) + term["phase"])
         return v

@@ -83,12 +83,7 @@ impl Dob {
     /// One period: returns (th_d, dhat) for the link command `th_c` and measured `q`, `th`.
     #[inline(always)]
     pub fn step(&mut self, th_c: f64, q: f64, th: f64) -> (f64, f64) {
-        if !self.started {
-            // At rest at q both filters read q (both DC gains are 1), so dhat starts at 0.
-            self.q_state = self.q.rest(q);
-            self.q_gn_inv_state = self.q_gn_inv.rest(q);
-            self.started = true;
-        }
+        self.start_at(q);
         // One dispatch on the order m per period; Q G_n^-1 has order m + 1.
         match self.q.n {
             1 => self.step_n::<1, 2>(th_c, q, th),
@@ -103,15 +98,55 @@ impl Dob {
     /// [`Dob::step`] for Q of order `M` and Q G_n^-1 of order `G` = M + 1.
     #[inline(always)]
     fn step_n<const M: usize, const G: usize>(&mut self, th_c: f64, q: f64, th: f64) -> (f64, f64) {
-        // Q is strictly proper (D = 0): its output does not depend on this period's u_b.
-        let dhat = self.q_gn_inv.output_n::<G>(&self.q_gn_inv_state, q) - self.q.output_n::<M>(&self.q_state, 0.0);
-        let u_b = th_c - dhat;
+        let (u_b, dhat) = self.estimate_n::<M, G>(th_c, q);
         let v = match self.input {
             DobInput::Command => u_b,
             DobInput::Measured => th,
         };
+        self.advance_n::<M, G>(q, v);
+        (u_b, dhat)
+    }
+
+    #[inline(always)]
+    fn estimate_n<const M: usize, const G: usize>(&self, th_c: f64, q: f64) -> (f64, f64) {
+        // Q is strictly proper (D = 0): its output does not depend on this period's u_b.
+        let dhat = self.q_gn_inv.output_n::<G>(&self.q_gn_inv_state, q) - self.q.output_n::<M>(&self.q_state, 0.0);
+        (th_c - dhat, dhat)
+    }
+
+    #[inline(always)]
+    fn advance_n<const M: usize, const G: usize>(&mut self, q: f64, v: f64) {
         self.q_gn_inv.advance_n::<G>(&mut self.q_gn_inv_state, q);
         self.q.advance_n::<M>(&mut self.q_state, v);
-        (u_b, dhat)
+    }
+
+    /// One period under an actuator limit, in two halves: the estimate (th_d, dhat) now, and
+    /// [`Dob::advance_conditioned`] once the applied torque is known (T-eq. 49).
+    pub fn estimate(&mut self, th_c: f64, q: f64) -> (f64, f64) {
+        self.start_at(q);
+        // The plain loops over the order (equal to the unrolled ones bit for bit, tests/filters.rs).
+        let dhat = self.q_gn_inv.output(&self.q_gn_inv_state, q) - self.q.output(&self.q_state, 0.0);
+        (th_c - dhat, dhat)
+    }
+
+    /// Advances both filters after [`Dob::estimate`]: fed the command, the observer is given the
+    /// reference `th_d_applied` that the applied torque realises (conditioning, T-eq. 49), so it
+    /// does not integrate what the actuator could not do; fed the measurement, it reads `th`.
+    pub fn advance_conditioned(&mut self, q: f64, th: f64, th_d_applied: f64) {
+        let v = match self.input {
+            DobInput::Command => th_d_applied,
+            DobInput::Measured => th,
+        };
+        self.q_gn_inv.advance(&mut self.q_gn_inv_state, q);
+        self.q.advance(&mut self.q_state, v);
+    }
+
+    fn start_at(&mut self, q: f64) {
+        if !self.started {
+            // At rest at q both filters read q (both DC gains are 1), so dhat starts at 0.
+            self.q_state = self.q.rest(q);
+            self.q_gn_inv_state = self.q_gn_inv.rest(q);
+            self.started = true;
+        }
     }
 }

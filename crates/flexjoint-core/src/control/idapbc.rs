@@ -50,6 +50,15 @@ impl IdaPbc {
         self.law
     }
 
+    /// du0/dth_d: both laws are affine in th_d, so the reference that yields an applied u0 is
+    /// th_d + (u0_applied - u0)/this (T-eq. 49); -K_p' for eq. 27, (1 + 2 r5 B0) K_p for T-eq. 15.
+    pub fn reference_gain(&self) -> f64 {
+        match self.law {
+            MotorLaw::Paper { kp_prime, .. } => -kp_prime,
+            MotorLaw::Matched { kp, r5, .. } => (1.0 + 2.0 * r5 * self.b0) * kp,
+        }
+    }
+
     /// Nominal input u0 for motor reference `th_d` and measured state `x = (q, q', th, th')`.
     #[inline(always)]
     pub fn step(&self, th_d: f64, x: &State) -> f64 {

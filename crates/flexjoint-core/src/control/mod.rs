@@ -8,6 +8,7 @@
 //! Motor inertia reduction (eq. 2) is always the last stage, followed by the actuator limit
 //! where one is set.
 
+pub mod conditioned_reference;
 pub mod dob;
 pub mod gravity_ff;
 pub mod idapbc;
@@ -16,6 +17,7 @@ pub mod ismc;
 pub mod link_pd;
 pub mod saturation;
 
+pub use conditioned_reference::ConditionedReference;
 pub use dob::{Dob, DobInput, DobParams};
 pub use gravity_ff::GravityFeedForward;
 pub use idapbc::{IdaPbc, MotorLaw};
@@ -49,6 +51,9 @@ pub struct ControllerConfig {
     pub ismc: Option<IsmcParams>,
     /// Actuator limit tau_max [N m], if any (T-eq. 44).
     pub tau_max: Option<f64>,
+    /// How fast the realisable reference approaches q_d after the limit clipped [rad/s]
+    /// (T-eq. 50); used only with `tau_max`.
+    pub reference_rate: f64,
 }
 
 impl ControllerConfig {
@@ -57,7 +62,7 @@ impl ControllerConfig {
     /// docs/tuning.md, q_d = 1 rad from t = 0 (the shared starting point of the tests and
     /// benchmarks, which change the fields they are about).
     pub fn paper_proposed(ts: f64) -> ControllerConfig {
-        let step = crate::signal::Term { kind: crate::signal::TermKind::Step, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.0 };
+        let step = crate::signal::Term::level(crate::signal::TermKind::Step, 1.0);
         ControllerConfig {
             ts,
             model: PlantParams::PAPER,
@@ -69,6 +74,7 @@ impl ControllerConfig {
             motor: MotorLaw::Paper { kp_prime: -10.0, kd: -5.0, kf: -5.0 },
             ismc: Some(IsmcParams { d_max: 110.0, switching: Switching::Sign }),
             tau_max: None,
+            reference_rate: 2.0,
         }
     }
 }
@@ -106,6 +112,7 @@ pub struct Controller {
     ismc: Option<Ismc>,
     inertia: InertiaReduction,
     saturation: Option<Saturation>,
+    conditioned: ConditionedReference,
 }
 
 impl Controller {
@@ -136,6 +143,7 @@ impl Controller {
                 Some(tau_max) => Some(Saturation::new(tau_max)?),
                 None => None,
             },
+            conditioned: ConditionedReference::new(config.reference_rate, ts)?,
         })
     }
 
@@ -147,6 +155,7 @@ impl Controller {
         if let Some(ismc) = &mut self.ismc {
             ismc.reset();
         }
+        self.conditioned.reset();
     }
 
     /// The DOB block, if this composition has one.
@@ -161,35 +170,77 @@ impl Controller {
         let [q, dq, th, dth] = *x;
         let q_d = self.reference.value(t);
         let tau = self.model.joint_torque(x);
-        let mut th_c = self.link.step(q_d, self.reference.derivative(t), q, dq);
-        if let Some(ff) = &self.gravity_ff {
-            th_c += ff.step(q_d);
+        if let Some(limit) = self.saturation {
+            return self.step_limited(&limit, t, q_d, tau, x);
         }
+        let th_c = self.link_command(q_d, self.reference.derivative(t), q, dq);
         let (th_d, dhat) = match &mut self.dob {
             Some(dob) => dob.step(th_c, q, th),
             None => (th_c, 0.0),
         };
         let u0 = self.motor.step(th_d, x);
-        // One arm per composition of the last stages, so the common one (ISMC, no limit) is
-        // ismc.step and eq. 2 with nothing in between (measured: about 4 ns per period).
-        let (u_d, sigma, tau_m) = match (&mut self.ismc, &self.saturation) {
-            (None, None) => (0.0, 0.0, self.inertia.step(u0, tau)),
-            (Some(ismc), None) => {
+        let (u_d, sigma, tau_m) = match &mut self.ismc {
+            None => (0.0, 0.0, self.inertia.step(u0, tau)),
+            Some(ismc) => {
                 let out = ismc.step(u0, tau, dth);
                 (out.u_d, out.sigma, self.inertia.step(u0 + out.u_d, tau))
             }
-            (None, Some(limit)) => (0.0, 0.0, limit.step(self.inertia.step(u0, tau))),
-            (Some(ismc), Some(limit)) => {
-                let out = ismc.switch(dth);
-                let command = self.inertia.step(u0 + out.u_d, tau);
-                let tau_m = limit.step(command);
-                // The nominal model gets what the actuator applied (T-eq. 44), so sigma does not
-                // integrate the clipped part; unclipped, that is u0 itself.
-                let u_nominal = if tau_m == command { u0 } else { self.inertia.input_for(tau_m, tau) - out.u_d };
-                ismc.advance(u_nominal, tau);
-                (out.u_d, out.sigma, tau_m)
-            }
         };
+        ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
+    }
+
+    /// The link law's motor-angle command th_c (T-eq. 6), with the gravity feed-forward
+    /// (T-eq. 8) where it is on.
+    #[inline(always)]
+    fn link_command(&self, q_d: f64, dq_d: f64, q: f64, dq: f64) -> f64 {
+        let th_c = self.link.step(q_d, dq_d, q, dq);
+        match &self.gravity_ff {
+            Some(ff) => th_c + ff.step(q_d),
+            None => th_c,
+        }
+    }
+
+    /// The reference q_r that makes the link law give `th_c_applied`, when `q_r` gave `th_c`:
+    /// T-eq. 6 is affine in q_r with slope 1 + k_p (the feed-forward's slope left out).
+    #[inline(always)]
+    fn realised_reference(&self, th_c_applied: f64, th_c: f64, q_r: f64) -> f64 {
+        q_r + (th_c_applied - th_c) / (1.0 + self.link.kp)
+    }
+
+    /// [`Controller::step`] under an actuator limit, with every loop conditioned on the torque
+    /// the actuator applies (T-eq. 49): the ISMC's nominal model integrates the applied u0
+    /// (T-eq. 44); the DOB, fed the command, is given the motor reference that this torque
+    /// realises; and the link law works from the realisable reference (T-eq. 50). None of
+    /// them integrates what the actuator could not do. Unclipped and caught up, this is the
+    /// unlimited step.
+    fn step_limited(&mut self, limit: &Saturation, t: f64, q_d: f64, tau: f64, x: &Measurement) -> ControlOutput {
+        let [q, dq, th, dth] = *x;
+        let (q_r, dq_r) = self.conditioned.reference(q_d, self.reference.derivative(t));
+        let th_c = self.link_command(q_r, dq_r, q, dq);
+        let (th_d, dhat) = match &mut self.dob {
+            Some(dob) => dob.estimate(th_c, q),
+            None => (th_c, 0.0),
+        };
+        let u0 = self.motor.step(th_d, x);
+        let (u_d, sigma) = match &mut self.ismc {
+            Some(ismc) => {
+                let out = ismc.switch(dth);
+                (out.u_d, out.sigma)
+            }
+            None => (0.0, 0.0),
+        };
+        let command = self.inertia.step(u0 + u_d, tau);
+        let tau_m = limit.step(command);
+        let u0_applied = if tau_m == command { u0 } else { self.inertia.input_for(tau_m, tau) - u_d };
+        if let Some(ismc) = &mut self.ismc {
+            ismc.advance(u0_applied, tau);
+        }
+        let gain = self.motor.reference_gain();
+        let th_d_applied = if tau_m == command || gain == 0.0 { th_d } else { th_d + (u0_applied - u0) / gain };
+        if let Some(dob) = &mut self.dob {
+            dob.advance_conditioned(q, th, th_d_applied);
+        }
+        self.conditioned.realised(if tau_m == command { q_r } else { self.realised_reference(th_d_applied + dhat, th_c, q_r) });
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
 }

@@ -7,7 +7,7 @@
 use flexjoint_core::{ControllerConfig, Signal, Term, TermKind};
 
 pub fn term(kind: TermKind, amplitude: f64) -> Term {
-    Term { kind, amplitude, omega: 0.0, phase: 0.0, t0: 0.0 }
+    Term::level(kind, amplitude)
 }
 
 pub fn signal(field: &'static str, kind: TermKind, amplitude: f64) -> Signal {
