@@ -159,8 +159,24 @@ def _as_matrices(a, b, c, d):
             np.array(c, dtype=float).reshape(1, n), np.array([[float(d)]]))
 
 
+_ZOH_CACHE: dict = {}
+
+
 def _zoh(a: np.ndarray, b: np.ndarray, ts: float):
-    """Ad = e^{A Ts}, Bd = int_0^Ts e^{A s} ds B from the augmented exponential (T-eq. 10)."""
+    """Ad = e^{A Ts}, Bd = int_0^Ts e^{A s} ds B from the augmented exponential (T-eq. 10).
+
+    Remembered per (A, B, Ts): the plant does not depend on the controller, so a tuner's
+    candidates share the discretisation of each of its corners.
+    """
+    key = (a.tobytes(), b.tobytes(), a.shape, b.shape, ts)
+    if key not in _ZOH_CACHE:
+        if len(_ZOH_CACHE) > 4096:
+            _ZOH_CACHE.clear()
+        _ZOH_CACHE[key] = _zoh_uncached(a, b, ts)
+    return _ZOH_CACHE[key]
+
+
+def _zoh_uncached(a: np.ndarray, b: np.ndarray, ts: float):
     n, m = a.shape[0], b.shape[1]
     aug = np.zeros((n + m, n + m))
     aug[:n, :n], aug[:n, n:] = a, b
@@ -189,7 +205,31 @@ def _check_linear_scope(scenario: Scenario) -> dict:
     return {"friction_slope": slope}
 
 
-def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
+#: Where the loop can be broken: the motor reference th_d (what the IDA-PBC law is given) and
+#: the motor input tau_m (what the plant is given).
+BREAK_POINTS = ("th_d", "tau_m")
+_DISCRETE_DOB_CACHE: dict = {}
+
+
+def _discrete_dob_filters(scenario: Scenario):
+    """The core's discretised Q and Q G_n^-1 for this scenario's DOB design, computed once per
+    design (order, cut-off, nominal M, D, K, Ts): a tuner's corners share them."""
+    data = scenario.data
+    dob, mdl = data["controller.dob"], data["model"]
+    key = (dob["order"], dob["cutoff"], mdl["M"], mdl["D"], mdl["K"], data["sim"]["Ts"])
+    if key not in _DISCRETE_DOB_CACHE:
+        from .api import Controller
+
+        f = Controller(scenario.with_values({"controller.ismc.enabled": False})).dob_filters()
+        if len(_DISCRETE_DOB_CACHE) > 4096:
+            _DISCRETE_DOB_CACHE.clear()
+        _DISCRETE_DOB_CACHE[key] = tuple(_as_matrices(*f[name]) for name in ("Q", "QGinv"))
+    return _DISCRETE_DOB_CACHE[key]
+
+
+def _build(scenario: Scenario, discrete: bool, break_at: str | None):
+    if break_at not in (None,) + BREAK_POINTS:
+        raise ValueError(f"break_at = {break_at!r}: allowed values are None, {', '.join(BREAK_POINTS)}")
     data = scenario.data
     scope = _check_linear_scope(scenario)
     p, mdl = physical_plant(scenario), data["model"]
@@ -200,10 +240,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
 
     if dob["enabled"]:
         if discrete:
-            from .api import Controller
-
-            f = Controller(scenario.with_values({"controller.ismc.enabled": False})).dob_filters()
-            qf, gf = (_as_matrices(*f[name]) for name in ("Q", "QGinv"))
+            qf, gf = _discrete_dob_filters(scenario)
         else:
             qf, gf = dob_filters_continuous(dob["order"], dob["cutoff"], mdl["M"], mdl["D"], mdl["K"])
         if abs(qf[3][0, 0]) > 0:
@@ -212,7 +249,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
         qf = gf = (np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.zeros((1, 1)))
     nq, ng = qf[0].shape[0], gf[0].shape[0]
     nx = 4 + ng + nq
-    extra = list(INPUTS) + (["th_d_in"] if break_motor_reference else [])
+    extra = list(INPUTS) + ([f"{break_at}_in"] if break_at else [])
     width = nx + len(extra)
 
     def u(i):  # the linear expression "z_i" over z = [states, inputs]
@@ -238,7 +275,7 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
         v = th_d if dob["input"] == "command" else thv
     else:
         th_d = th_c
-    th_d_motor = u(nx + 3) if break_motor_reference else th_d
+    th_d_motor = u(nx + 3) if break_at == "th_d" else th_d
     # IDA-PBC: eq. 27 as printed, or T-eq. 15.
     if ida["law"] == "paper":
         u0 = ida["Kd"] * dthv + ida["Kp_prime"] * (thv - th_d_motor) + ida["Kf"] * (thv - qv)
@@ -261,7 +298,8 @@ def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     if discrete:
         ap, bp = _zoh(ap, bp, data["sim"]["Ts"])
     xp = np.vstack([qv, dqv, thv, dthv])
-    rows = ap @ xp + np.outer(bp[:, 0], tau_m) + np.outer(bp[:, 1], tf) + np.outer(bp[:, 2], te)
+    tau_m_plant = u(nx + 3) if break_at == "tau_m" else tau_m
+    rows = ap @ xp + np.outer(bp[:, 0], tau_m_plant) + np.outer(bp[:, 1], tf) + np.outer(bp[:, 2], te)
     filt_rows = []
     if dob["enabled"]:
         for i in range(ng):
@@ -300,7 +338,7 @@ def linearize(scenario: Scenario, discrete: bool = False) -> control.StateSpace:
         outputs ``e, th_d, tau_m`` [rad, rad, N m] (deviations from the equilibrium),
         states ``q, dq, th, dth`` then the DOB filter states.
     """
-    rows, outs, states, extra, nx = _build(scenario, discrete, False)
+    rows, outs, states, extra, nx = _build(scenario, discrete, None)
     c = np.vstack([outs[n] for n in OUTPUTS])
     return control.ss(rows[:, :nx], rows[:, nx:], c[:, :nx], c[:, nx:], scenario.get("sim.Ts") if discrete else 0,
                       inputs=INPUTS, outputs=OUTPUTS, states=states, name=f"{scenario.name} (linearised)")
@@ -317,12 +355,39 @@ def motor_reference_loop(scenario: Scenario, discrete: bool = False) -> control.
         :func:`linearize`; the loop gain in the negative-feedback convention is L = -th_d/th_d_in
         (T-eq. 31).
     """
-    rows, outs, states, extra, nx = _build(scenario, discrete, True)
+    rows, outs, states, extra, nx = _build(scenario, discrete, "th_d")
     names = ["th_d", "th", "q"]
     c = np.vstack([outs[n] for n in names])
     sel = nx + 3
     return control.ss(rows[:, :nx], rows[:, sel:sel + 1], c[:, :nx], c[:, sel:sel + 1],
                       scenario.get("sim.Ts") if discrete else 0, inputs=["th_d_in"], outputs=names, states=states)
+
+
+def broken_loop(scenario: Scenario, at: str, discrete: bool = False) -> control.StateSpace:
+    """The loop gain L with the loop broken at ``at`` (one of :data:`BREAK_POINTS`), in the
+    negative-feedback convention: L = -y/u for the signal u fed in at the break and y the same
+    signal as the controller (th_d) or the controller's torque (tau_m) computes it (T-eq. 31).
+
+    Disturbances and q_d are at zero; closing u = y gives back :func:`linearize`.
+    """
+    rows, outs, states, extra, nx = _build(scenario, discrete, at)
+    sel = nx + 3
+    out = outs[at]
+    return control.ss(rows[:, :nx], rows[:, sel:sel + 1], -out[:nx].reshape(1, -1), -out[sel:sel + 1].reshape(1, 1),
+                      scenario.get("sim.Ts") if discrete else 0, inputs=[f"{at}_in"], outputs=[f"L_{at}"],
+                      states=states, name=f"L at {at}")
+
+
+def measurement_feedthrough(scenario: Scenario) -> np.ndarray:
+    """d tau_m / d(measured q, q', th, th') at fixed controller states [N m per unit].
+
+    The controller reads the state only through its measurement, so these are the gains with
+    which sensor noise, white at the sample rate, reaches the motor torque within the same
+    period; its standard deviation is about |gains * sigma| (T-eq. 51), the dynamic part of
+    the response being low-pass.
+    """
+    rows, outs, states, extra, nx = _build(scenario, True, None)
+    return np.asarray(outs["tau_m"][:4], dtype=float)
 
 
 def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
@@ -332,7 +397,7 @@ def motor_dc_gains(scenario: Scenario) -> tuple[float, float]:
     = 10/115. Free: the link settles against its gravity stiffness mgl cos q* (T-eq. 30). The DOB's
     nominal model G_n assumes th = th_d, a gain of 1 (T-eq. 35).
     """
-    rows, outs, states, extra, nx = _build(scenario, False, True)
+    rows, outs, states, extra, nx = _build(scenario, False, "th_d")
     bal = outs["motor_balance"]
     held = -bal[nx + 3] / bal[2]
     # Link free: solve the static plant rows (q' = th' = 0) for q, th per unit th_d_in.

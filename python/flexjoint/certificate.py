@@ -1,0 +1,175 @@
+"""The tuner's verification and certificate: ``flexjoint.tune`` (docs/tuning.md).
+
+After the search (:mod:`flexjoint.tuning`), each of the best candidates is checked
+
+1. on the linear sampled-data loop at every point of a 3^5 grid over the box (stability with
+   the decay margin, the disk margins, the noise torque), and at the nominal plant with
+   python-control's ``disk_margins`` for the certificate;
+2. in nonlinear simulation at every corner of the box, with the scenario's actuator limit and
+   sensor model, on the batch engine: bounded, and its worst RMS e;
+
+the first candidate that passes both (best objective first) is kept, and a Monte Carlo study
+over the box (uniform draws of the five plant parameters) gives the statistics the certificate
+reports.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import control
+import numpy as np
+
+from . import tuning
+from .analysis import broken_loop
+from .batch import simulate_batch
+from . import strictjson
+from .montecarlo import montecarlo
+from .scenario import Scenario
+
+
+@dataclass
+class Tuned:
+    """What :func:`tune` returns: the tuned scenario, its certificate and the search."""
+
+    scenario: Scenario
+    start: Scenario
+    certificate: dict
+    search: tuning.Search
+
+    def __repr__(self) -> str:
+        c = self.certificate
+        return (f"Tuned({self.scenario.name}: worst-corner amplitude {c['objective']['worst_amplitude']:.3g} rad, "
+                f"nonlinear worst RMS e {c['nonlinear']['worst_rms_e']:.3g} rad, interrupted={c['search']['interrupted']})")
+
+
+def _corner_batch(scenario: Scenario, box: float):
+    """The nonlinear runs at the 2^5 corners: the physical plant scaled, the model nominal."""
+    rows = tuning.corners(box)
+    overrides = {f"plant.{k}": [scenario.get(f"plant.{k}") * r[k] for r in rows] for k in tuning.BOX_KEYS}
+    return rows, simulate_batch(scenario, overrides, progress=False)
+
+
+def _nonlinear(scenario: Scenario, box: float) -> dict:
+    rows, batch = _corner_batch(scenario, box)
+    bounded = bool(np.all(batch.completed & ~batch["diverged"]))
+    rms = batch["rms_e"]
+    return {"bounded": bounded, "worst_rms_e": float(np.nanmax(rms)) if bounded else math.inf,
+            "worst_peak_tau_m": float(np.nanmax(batch["peak_tau_m"])),
+            "corners": [{"factors": r, "rms_e": float(e)} for r, e in zip(rows, rms)]}
+
+
+def _grid_passes(problem: tuning.Problem, values: dict) -> tuple[bool, list]:
+    _, feasible, _, checks = problem.judge(values, tuning.interior_grid(problem.settings.box))
+    return feasible, checks
+
+
+def _nominal_margins(scenario: Scenario, frequencies: np.ndarray) -> dict:
+    """python-control's disk margins at the nominal plant, both break points."""
+    out = {}
+    for at in ("tau_m", "th_d"):
+        dm, dgm, dpm = control.disk_margins(broken_loop(scenario, at, discrete=True), frequencies)
+        out[at] = {"disk_margin": float(dm), "gain_margin_db": float(dgm), "phase_margin_deg": float(dpm)}
+    return out
+
+
+def _box_study(scenario: Scenario, box: float, n: int, seed: int) -> dict:
+    vary = [{"key": f"plant.{k}", "dist": "uniform", "fraction": box} for k in tuning.BOX_KEYS]
+    study = montecarlo(scenario.with_values({"montecarlo.vary": vary}), n, seed, progress=False)
+    return study.summary()
+
+
+def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: int = 1000,
+         progress=None) -> Tuned:
+    """Tunes the free gains of ``scenario`` and certifies the result (docs/tuning.md).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The starting point: plant, disturbances, sample period, actuator limit and sensor of the
+        verification; its gains start the search.
+    settings : tuning.Settings
+        Free keys, box, margins, seed and search size.
+    mc_runs : int
+        Monte Carlo runs over the box for the certificate (0 skips it).
+    progress : callable, optional
+        ``progress(text)`` for one line per generation and stage.
+
+    Returns
+    -------
+    Tuned
+        Ctrl-C during the search keeps the best candidate so far (``certificate["search"]
+        ["interrupted"]``); the verification still runs.
+    """
+    settings = settings or tuning.Settings()
+    say = progress or (lambda text: None)
+
+    def per_generation(g, n, best):
+        if best is not None:
+            say(f"generation {g}/{n}: best worst-corner amplitude {best.worst_amplitude:.4g} rad"
+                + ("" if best.feasible else " (no candidate meets the constraints yet)"))
+
+    search = tuning.search(scenario, settings, per_generation)
+    problem = search.extra["problem"]
+    chosen = None
+    for rank, candidate in enumerate([c for c in search.candidates if c.feasible][:settings.candidates]):
+        tuned = problem.candidate_scenario(candidate.values)
+        grid_ok, grid = _grid_passes(problem, candidate.values)
+        nonlinear = _nonlinear(tuned, settings.box)
+        say(f"candidate {rank + 1}: linear grid {'passes' if grid_ok else 'fails'}, nonlinear corners "
+            f"{'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e {nonlinear['worst_rms_e']:.3g} rad")
+        if grid_ok and nonlinear["bounded"]:
+            chosen = (candidate, tuned, grid, nonlinear)
+            break
+    if chosen is None:
+        raise RuntimeError("tune: no candidate met the constraints on the grid and stayed bounded at every corner; "
+                           "widen the free gains or relax --disk-margin/--decay")
+    candidate, tuned, grid, nonlinear = chosen
+    tuned = tuned.with_values({"name": f"{scenario.name}_tuned",
+                               "description": f"{scenario.description} (tuned by flexjoint tune, seed {settings.seed})"})
+    say(f"Monte Carlo over the box: {mc_runs} runs" if mc_runs else "Monte Carlo skipped")
+    certificate = {
+        "scenario": scenario.name,
+        "free": problem.free,
+        "gains": candidate.values,
+        "start_gains": {k: scenario.get(k) for k in problem.free},
+        "objective": {"definition": "worst corner of sum |amplitude| |e/d(exp(j w Ts))|, ISMC off (T-eq. 52)",
+                      "worst_amplitude": candidate.worst_amplitude},
+        "constraints": {"decay_per_s": settings.decay, "max_spectral_radius": math.exp(-settings.decay * problem.ts),
+                        "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
+                        "design_noise_std": list(problem.noise), "tau_max": problem.tau_max},
+        "nominal": {"disk_margins": _nominal_margins(tuned, problem.frequencies)},
+        "grid": [{"factors": f, "spectral_radius": c.radius, "amplitude": c.amplitude,
+                  "disk_margin_tau_m": c.disk_margins["tau_m"], "disk_margin_th_d": c.disk_margins["th_d"],
+                  "noise_tau_m_std": c.noise_tau_m} for f, c in grid],
+        "nonlinear": nonlinear,
+        "montecarlo": _box_study(tuned, settings.box, mc_runs, settings.seed) if mc_runs else None,
+        "search": {"optimiser": "scipy.optimize.differential_evolution", "seed": settings.seed,
+                   "settings": settings.as_dict(), "evaluations": search.evaluations,
+                   "generations": search.generations, "interrupted": search.interrupted,
+                   "bounds_log10": search.extra["bounds"]},
+    }
+    corners = [g for g in certificate["grid"] if set(g["factors"].values()) <= {1 - settings.box, 1 + settings.box}]
+    certificate["corners"] = {"count": len(corners), "all_stable": all(g["spectral_radius"] < 1 for g in corners),
+                              "max_spectral_radius": max(g["spectral_radius"] for g in corners),
+                              "min_disk_margin_tau_m": min(g["disk_margin_tau_m"] for g in corners),
+                              "min_disk_margin_th_d": min(g["disk_margin_th_d"] for g in corners)}
+    return Tuned(tuned, scenario, certificate, search)
+
+
+def write(result: Tuned, out: Path) -> list[Path]:
+    """Writes the tuned scenario (TOML), certificate.json and bode.png into ``out``."""
+    import tomli_w
+
+    from .analysis import analyze, bode_comparison
+
+    out.mkdir(parents=True, exist_ok=True)
+    toml_path = out / f"{result.scenario.name}.toml"
+    toml_path.write_text(f"# Written by flexjoint tune (seed {result.certificate['search']['seed']}); "
+                         "certificate.json beside it.\n" + tomli_w.dumps(result.scenario.to_toml_dict()))
+    cert_path = out / "certificate.json"
+    strictjson.write(cert_path, result.certificate)
+    bode = bode_comparison(analyze(result.start), analyze(result.scenario), out / "bode.png")
+    return [toml_path, cert_path, bode]
