@@ -30,6 +30,11 @@ from .montecarlo import montecarlo
 from .scenario import Scenario
 
 
+#: A candidate passes the nonlinear corners if its worst RMS e is at most this times its worst
+#: predicted amplitude (an amplitude is sqrt 2 times the RMS of its sine).
+NONLINEAR_FACTOR = 10.0
+
+
 @dataclass
 class Tuned:
     """What :func:`tune` returns: the tuned scenario, its certificate and the search."""
@@ -119,8 +124,12 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
         grid_ok, grid = _grid_passes(problem, candidate.values)
         nonlinear = _nonlinear(tuned, settings.box)
         say(f"candidate {rank + 1}: linear grid {'passes' if grid_ok else 'fails'}, nonlinear corners "
-            f"{'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e {nonlinear['worst_rms_e']:.3g} rad")
-        if grid_ok and nonlinear["bounded"]:
+            f"{'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e {nonlinear['worst_rms_e']:.3g} rad "
+            f"(predicted amplitude {candidate.worst_amplitude:.3g} rad)")
+        # The linear judgement has the ISMC off and no limit; a corner whose nonlinear run is
+        # far worse than predicted (stuck at the limit, say) rejects the candidate.
+        settles = nonlinear["worst_rms_e"] <= NONLINEAR_FACTOR * candidate.worst_amplitude
+        if grid_ok and nonlinear["bounded"] and settles:
             chosen = (candidate, tuned, grid, nonlinear)
             break
     if chosen is None:
@@ -163,13 +172,46 @@ def write(result: Tuned, out: Path) -> list[Path]:
     """Writes the tuned scenario (TOML), certificate.json and bode.png into ``out``."""
     import tomli_w
 
-    from .analysis import analyze, bode_comparison
-
     out.mkdir(parents=True, exist_ok=True)
     toml_path = out / f"{result.scenario.name}.toml"
     toml_path.write_text(f"# Written by flexjoint tune (seed {result.certificate['search']['seed']}); "
                          "certificate.json beside it.\n" + tomli_w.dumps(result.scenario.to_toml_dict()))
     cert_path = out / "certificate.json"
     strictjson.write(cert_path, result.certificate)
-    bode = bode_comparison(analyze(result.start), analyze(result.scenario), out / "bode.png")
+    bode = bode_comparison(result.start, result.scenario, out / "bode.png")
     return [toml_path, cert_path, bode]
+
+
+def bode_comparison(start: Scenario, tuned: Scenario, path: Path) -> Path:
+    """PNG: |e/tau_ext| and |e/tau_f| of the sampled-data loop (ISMC off), and |L| at the motor
+    reference and at the motor input, for the starting and the tuned gains."""
+    from matplotlib.figure import Figure
+
+    from .analysis import linearize
+
+    ts = tuned.get("sim.Ts")
+    w = tuning._frequency_grid(ts, 400)
+    fig = Figure(figsize=(12, 4))
+    axes = fig.subplots(1, 3)
+    for scenario, style, label in ((start, "--", "start"), (tuned, "-", "tuned")):
+        closed = linearize(scenario, discrete=True)
+        for name, color in (("tau_ext", "C0"), ("tau_f", "C1")):
+            mag = np.abs(closed[0, closed.input_labels.index(name)].frequency_response(w).complex.ravel())
+            axes[0].loglog(w, mag, style, color=color, label=f"e/{name}, {label}")
+        for ax, at in ((axes[1], "th_d"), (axes[2], "tau_m")):
+            loop = broken_loop(scenario, at, discrete=True)
+            ax.loglog(w, np.abs(loop.frequency_response(w).complex.ravel()), style, label=label)
+    for omega in tuning.sines(tuned):
+        axes[0].axvline(omega[2], color="grey", lw=0.8, ls=":")
+    axes[0].set_title("closed loop, ISMC off [rad/(N m)]")
+    axes[1].set_title("|L| broken at th_d")
+    axes[2].set_title("|L| broken at tau_m")
+    for ax in axes:
+        ax.axhline(1.0, color="grey", lw=0.5) if ax is not axes[0] else None
+        ax.set_xlabel("omega [rad/s]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{tuned.name}: starting against tuned gains (sampled at Ts = {ts:g} s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    return path

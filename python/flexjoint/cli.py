@@ -11,7 +11,7 @@ from .result import SimulationDiverged
 from .scenario import ScenarioError
 
 #: Subcommands, in the order ``flexjoint --help`` lists them.
-COMMANDS = ["analyze", "chattering", "convergence", "montecarlo", "reproduce", "simulate"]
+COMMANDS = ["analyze", "chattering", "convergence", "montecarlo", "reproduce", "simulate", "tune"]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -75,7 +75,7 @@ class Settings:
     seed: int = 0
     maxiter: int = 30
     popsize: int = 8
-    candidates: int = 5
+    candidates: int = 12
     frequencies: int = 120
 
     def as_dict(self) -> dict:
