@@ -134,11 +134,18 @@ def fig8(runs, path):
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "fig6": fig6, "fig7": fig7, "fig8": fig8}
 
 
-def paper_figures(runs, out: Path) -> list[Path]:
-    """Writes fig3.png ... fig8.png into ``out``; returns their paths."""
+def paper_figures(runs, out: Path, note: str | None = None) -> list[Path]:
+    """Writes fig3.png ... fig8.png into ``out``; returns their paths. A ``note`` is added under
+    each figure's title (e.g. which presets the runs come from)."""
     paths = []
     for name, draw in FIGURES.items():
         path = out / f"{name}.png"
-        draw(runs, path)
+        if note:
+            fig = draw(runs, None)
+            ax = fig.axes[0]
+            ax.set_title(f"{ax.get_title()}\n{note}", fontsize=ax.title.get_fontsize())
+            _save(fig, path)
+        else:
+            draw(runs, path)
         paths.append(path)
     return paths
