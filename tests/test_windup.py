@@ -82,8 +82,6 @@ def test_limit_never_reached_leaves_the_step_unchanged(path):
     assert np.array_equal(limited["q"], free["q"])
 
 
-@pytest.mark.xfail(strict=True, reason="T-eq. 50 rate-limits q_r whenever q_d moves faster than "
-                   "actuator.reference_rate, clipped or not; the tuned quintic peaks at 15 A/(8 T) > 2 rad/s")
 def test_limit_never_reached_leaves_a_fast_smooth_reference_unchanged():
     preset = flexjoint.load_scenario(TUNED / "proposed_none.toml")
     free = flexjoint.simulate(unlimited(preset))

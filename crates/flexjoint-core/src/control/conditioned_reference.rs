@@ -8,7 +8,8 @@
 //! the reference the loop actually works with, q_r, realisable: whenever the actuator clips,
 //! q_r is reset to the reference that would have produced the applied torque, and from there
 //! it moves toward the requested q_d by at most `rate` Ts per period. Once it has caught up,
-//! and while nothing clips, it is q_d itself (with q_d'), and the loop is the unlimited one.
+//! and until the next clip, it is q_d itself (with q_d'), however fast q_d moves, and the loop
+//! is the unlimited one.
 
 use crate::error::{positive, ConfigError};
 
@@ -18,30 +19,31 @@ pub struct ConditionedReference {
     /// Largest step of q_r toward q_d per period [rad] (rate x Ts).
     max_step: f64,
     q_r: f64,
-    started: bool,
+    /// Since the last clip, until q_r has caught up with q_d.
+    catching_up: bool,
 }
 
 impl ConditionedReference {
     /// `rate` [rad/s]: how fast q_r may approach q_d after a clip.
     pub fn new(rate: f64, ts: f64) -> Result<Self, ConfigError> {
         let rate = positive("actuator.reference_rate", rate)?;
-        Ok(ConditionedReference { max_step: rate * ts, q_r: 0.0, started: false })
+        Ok(ConditionedReference { max_step: rate * ts, q_r: 0.0, catching_up: false })
     }
 
     /// Forgets q_r: the next period starts from the requested reference.
     pub fn reset(&mut self) {
-        self.started = false;
+        self.catching_up = false;
     }
 
     /// The reference (q_r, q_r') of this period for the requested (q_d, q_d').
     #[inline(always)]
     pub fn reference(&mut self, q_d: f64, dq_d: f64) -> (f64, f64) {
-        if !self.started {
-            self.q_r = q_d;
-            self.started = true;
+        if !self.catching_up {
+            return (q_d, dq_d);
         }
         let gap = q_d - self.q_r;
         if gap.abs() <= self.max_step {
+            self.catching_up = false;
             (q_d, dq_d)
         } else {
             // Catching up: the link law's derivative term damps the approach (q_r' taken as 0,
@@ -50,10 +52,16 @@ impl ConditionedReference {
         }
     }
 
-    /// Records the reference this period's applied torque realises (the one used, if nothing
-    /// clipped).
+    /// Records the reference `q_r` this period's applied torque realises, after a clip.
     #[inline(always)]
-    pub fn realised(&mut self, q_r: f64) {
+    pub fn clipped(&mut self, q_r: f64) {
+        self.q_r = q_r;
+        self.catching_up = true;
+    }
+
+    /// Records the reference used in a period that did not clip.
+    #[inline(always)]
+    pub fn unclipped(&mut self, q_r: f64) {
         self.q_r = q_r;
     }
 }

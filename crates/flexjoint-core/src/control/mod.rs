@@ -240,7 +240,11 @@ impl Controller {
         if let Some(dob) = &mut self.dob {
             dob.advance_conditioned(q, th, th_d_applied);
         }
-        self.conditioned.realised(if tau_m == command { q_r } else { self.realised_reference(th_d_applied + dhat, th_c, q_r) });
+        if tau_m == command {
+            self.conditioned.unclipped(q_r);
+        } else {
+            self.conditioned.clipped(self.realised_reference(th_d_applied + dhat, th_c, q_r));
+        }
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
 }
