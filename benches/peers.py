@@ -39,7 +39,7 @@ def _signal(terms, t):
 def _gains(scenario):
     d = scenario.data
     plant = {k: d["plant"][k] * d["mismatch"][k] for k in ("M", "mgl", "K", "D", "B")}
-    return plant, d["model"], d["controller"]["B0"], d["controller.link"], d["controller.idapbc"], d["controller.ismc"]
+    return plant, scenario.model, d["controller"]["B0"], d["controller.link"], d["controller.idapbc"], d["controller.ismc"]
 
 
 def numpy_loop(scenario, steps: int) -> np.ndarray:

@@ -193,7 +193,7 @@ def main() -> None:
     try:
         import mujoco  # noqa: F401
 
-        mj = scenario.with_values({"sim.backend": "mujoco", "sim.T": 0.5})
+        mj = scenario.with_values({"sim.backend": "mujoco", "sim.T": 0.5, "sim.metrics_from": 0.0})
         flexjoint.simulate(mj.with_values({"sim.T": 0.01}))
         t0 = time.perf_counter()
         flexjoint.simulate(mj)

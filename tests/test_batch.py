@@ -14,7 +14,9 @@ from conftest import PAPER
 
 
 def base(T=2.5, Ts=1e-3):
-    return flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": T, "sim.Ts": Ts})
+    # The metrics window must start before the horizon ends (sim.metrics_from < sim.T).
+    return flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values(
+        {"sim.T": T, "sim.Ts": Ts, "sim.metrics_from": min(2.0, T / 2)})
 
 
 def bits(x) -> bytes:
@@ -54,7 +56,7 @@ def test_rows_equal_single_runs_bit_for_bit():
     ("model.B", [0.4, 0.55, 0.7]),
     ("disturbance.tau_ext.omega", [2.0, 5.0, 9.0]),
     ("reference.q_d[0].amplitude", [0.5, 1.0, 1.5]),
-    ("sim.metrics_from", [0.0, 0.5, 0.9]),
+    ("sim.metrics_from", [0.0, 0.2, 0.4]),
 ])
 def test_every_kind_of_parameter(path, values):
     s = base(T=0.5)
@@ -77,7 +79,7 @@ def test_bit_identical_for_1_2_4_threads():
 
 def test_list_of_scenarios_with_different_time_grids():
     scenarios = [base(T=0.5, Ts=1e-3), base(T=0.3, Ts=1e-4),
-                 flexjoint.load_scenario(PAPER / "idapbc_both.toml").with_values({"sim.T": 0.4}), base(T=0.5, Ts=2e-3)]
+                 flexjoint.load_scenario(PAPER / "idapbc_both.toml").with_values({"sim.T": 0.4, "sim.metrics_from": 0.2}), base(T=0.5, Ts=2e-3)]
     result = simulate_batch(scenarios, threads=2, progress=False)
     assert list(result["scenario"]) == [s.name for s in scenarios]
     for i, s in enumerate(scenarios):
@@ -253,3 +255,21 @@ def test_progress_bar_and_silence(capsys):
     quiet = simulate_batch(s, {"plant.K": [90.0, 110.0]}, progress=False)
     assert capsys.readouterr().err == ""
     assert bits(shown["iae"]) == bits(quiet["iae"])
+
+
+def test_a_plant_override_keeps_the_model_also_when_the_scenario_sets_none():
+    # No [model] table: the model follows the plant in a scenario, but a batch override of the
+    # plant changes the true plant only; the rerun scenario of a row must do the same.
+    s = flexjoint.scenario_from_dict({"sim": {"T": 0.5, "Ts": 1e-3, "metrics_from": 0.25},
+                                      "disturbance": {"tau_ext": 10.0}})
+    overrides = {"plant.K": [80.0, 120.0]}
+    result = simulate_batch(s, overrides, progress=False)
+    for i in range(2):
+        rerun = scenario_for(s, overrides, i)
+        assert rerun.get("plant.K") == overrides["plant.K"][i] and rerun.get("model.K") == 100.0
+        assert_row_is_single_run(result, i, rerun)
+
+
+def test_a_metrics_window_override_past_the_horizon_is_refused():
+    with pytest.raises(ScenarioError, match=r"overrides\['sim.metrics_from'\]\[1\] = 2.5: allowed values are < sim.T = 2.5"):
+        simulate_batch(base(T=2.5), {"sim.metrics_from": [1.0, 2.5]}, progress=False)

@@ -55,7 +55,11 @@ class ScipyPlant:
 
 
 def _horizon(scenario):
-    return scenario if CROSSVAL_T == "full" else scenario.with_values({"sim.T": min(float(CROSSVAL_T), scenario.get("sim.T"))})
+    if CROSSVAL_T == "full":
+        return scenario
+    horizon = min(float(CROSSVAL_T), scenario.get("sim.T"))
+    window = min(scenario.get("sim.metrics_from"), horizon / 2)  # the window must start before the end
+    return scenario.with_values({"sim.T": horizon, "sim.metrics_from": window})
 
 
 def test_every_paper_scenario_is_covered():
@@ -77,7 +81,7 @@ def test_link_angle_matches_solve_ivp(name):
 def test_crossval_detects_a_disturbance_held_over_the_period():
     # The check is sharp enough to see a plausible implementation slip: holding tau_ext at its
     # value at t_k instead of evaluating it inside the period moves q by far more than 1e-6 rad.
-    s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml").with_values({"sim.T": 1.0})
+    s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml").with_values({"sim.T": 1.0, "sim.metrics_from": 0.5})
 
     class HeldPlant(ScipyPlant):
         def advance(self, t, tau_m):

@@ -76,7 +76,7 @@ def put(raw: dict, key: str, value) -> None:
     node[name] = value
 
 
-BASE = {"sim": {"T": 0.2, "Ts": 1e-3}}
+BASE = {"sim": {"T": 0.2, "Ts": 1e-3, "metrics_from": 0.1}}
 edits = st.lists(st.tuples(st.one_of(st.sampled_from(KEYS), st.sampled_from(["sim.Tss", "plant.Q", "foo", "controller.dob.x"])),
                            VALUES), min_size=1, max_size=4)
 

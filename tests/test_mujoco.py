@@ -72,7 +72,7 @@ def test_mujoco_backend_reports_divergence_like_the_core():
 
 def test_mujoco_backend_honours_decimate_and_substeps():
     s = flexjoint.load_scenario(PAPER / "proposed_matched.toml").with_values(
-        {"sim.T": 0.5, "sim.decimate": 10, "sim.substeps": 4, "sim.backend": "mujoco"})
+        {"sim.T": 0.5, "sim.metrics_from": 0.25, "sim.decimate": 10, "sim.substeps": 4, "sim.backend": "mujoco"})
     r = flexjoint.simulate(s)
     assert len(r["t"]) == 500 and r["t"][1] == pytest.approx(10 * s.get("sim.Ts"))
     assert MujocoPlant(s).model.opt.timestep == pytest.approx(s.get("sim.Ts") / 4)
@@ -91,17 +91,17 @@ def _needs(*tables):
 def test_mujoco_backend_follows_mismatch_and_viscous_friction():
     _needs("mismatch", "friction")
     s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values(
-        {"mismatch.K": 1.2, "mismatch.B": 0.9, "friction.viscous": 0.5, "sim.T": 2.0})
+        {"mismatch.K": 1.2, "mismatch.B": 0.9, "friction.viscous": 0.5, "sim.T": 2.0, "sim.metrics_from": 1.0})
     core = flexjoint.simulate(s).check()
     mj = flexjoint.simulate(s.with_values({"sim.backend": "mujoco"})).check()
     assert np.abs(mj["q"] - core["q"]).max() < 1e-6
-    nominal = flexjoint.simulate(flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": 2.0}))
+    nominal = flexjoint.simulate(flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": 2.0, "sim.metrics_from": 1.0}))
     assert np.abs(nominal["q"] - core["q"]).max() > 1e-4  # the mismatch and friction do act
 
 
 def test_mujoco_backend_refuses_what_it_does_not_model():
     _needs("sensor", "friction")
-    s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.backend": "mujoco", "sim.T": 0.1})
+    s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.backend": "mujoco", "sim.T": 0.1, "sim.metrics_from": 0.05})
     with pytest.raises(flexjoint.ScenarioError, match="sensor"):
         flexjoint.simulate(s.with_values({"sensor.noise_q": 1e-4}))
     with pytest.raises(flexjoint.ScenarioError, match="friction.coulomb"):

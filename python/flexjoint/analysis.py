@@ -59,7 +59,7 @@ def equilibrium(scenario: Scenario) -> dict:
     import scipy.optimize
 
     data = scenario.data
-    p, mdl = physical_plant(scenario), data["model"]
+    p, mdl = physical_plant(scenario), scenario.model
     c, link, dob, ida = data["controller"], data["controller.link"], data["controller.dob"], data["controller.idapbc"]
     b0 = c["B0"]
     q_d = reference_value(scenario)
@@ -192,7 +192,7 @@ def _check_linear_scope(scenario: Scenario) -> dict:
 def _build(scenario: Scenario, discrete: bool, break_motor_reference: bool):
     data = scenario.data
     scope = _check_linear_scope(scenario)
-    p, mdl = physical_plant(scenario), data["model"]
+    p, mdl = physical_plant(scenario), scenario.model
     c = data["controller"]
     link, dob, ida = data["controller.link"], data["controller.dob"], data["controller.idapbc"]
     b0 = c["B0"]
@@ -353,7 +353,7 @@ def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
     P_d = 1/(M s^2 + D s + K + mgl cos q*). Without the DOB, C = k_p + k_d s.
     """
     data = scenario.data
-    p, mdl, link, dob = physical_plant(scenario), data["model"], data["controller.link"], data["controller.dob"]
+    p, mdl, link, dob = physical_plant(scenario), scenario.model, data["controller.link"], data["controller.dob"]
     sv = 1j * omega
     kg = p["mgl"] * math.cos(operating_point(scenario))
     den = p["M"] * sv**2 + p["D"] * sv + p["K"] + kg

@@ -11,7 +11,6 @@ trajectories of a few runs with ``trajectories=[...]``.
 from __future__ import annotations
 
 import math
-import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -22,7 +21,8 @@ import numpy as np
 
 from . import _core
 from .result import METRIC_DOCS
-from .scenario import _PLANT_KEYS, _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, as_scenario, validate
+from .scenario import (_PLANT_KEYS, SCHEMA, SIGNALS, TERM_PATH, Scenario, ScenarioError, as_scenario, metrics_from_error,
+                       metrics_from_limit, number_field, validate)
 
 #: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
 METRICS = tuple(METRIC_DOCS)
@@ -30,11 +30,6 @@ METRICS = tuple(METRIC_DOCS)
 #: Columns that say how each run ended.
 STATUS = ("steps", "completed", "diverged", "divergence_t", "divergence_value", "divergence_signal")
 
-# Keys that fix the time grid or the composition: shared by all runs of an override batch.
-_GRID_KEYS = {"sim.Ts", "sim.T", "sim.substeps", "sim.decimate", "sim.backend"}
-_SIGNALS = {"reference.q_d": ("reference", "q_d"), "disturbance.tau_f": ("disturbance", "tau_f"),
-            "disturbance.tau_ext": ("disturbance", "tau_ext")}
-_TERM_PATH = re.compile(r"^(reference\.q_d|disturbance\.tau_f|disturbance\.tau_ext)(?:\[(\d+)\])?\.(\w+)$")
 
 
 @dataclass
@@ -105,40 +100,7 @@ class BatchResult:
 
 def _override_field(scenario: Scenario, path: str):
     """The schema Field of an override path, after checking that this scenario has it."""
-    where = f"overrides[{path!r}]"
-    if path in _GRID_KEYS:
-        raise ScenarioError(f"{where}: the time grid and backend are shared by the runs of an override batch; "
-                            "pass a list of scenarios to vary them")
-    m = _TERM_PATH.match(path)
-    if m:
-        signal, index, key = m.group(1), int(m.group(2) or 0), m.group(3)
-        if key not in ("amplitude", "omega", "phase", "t0"):
-            raise ScenarioError(f"{where}: a signal term's numbers are amplitude, omega, phase, t0")
-        table, name = _SIGNALS[signal]
-        terms = scenario.data[table][name]
-        if index >= len(terms):
-            raise ScenarioError(f"{where}: {signal} has {len(terms)} term(s); term {index} does not exist")
-        return _TERM_KEYS[key]
-    table, _, name = path.rpartition(".")
-    if table not in SCHEMA or name not in SCHEMA[table]:
-        raise ScenarioError(f"{where}: unknown key")
-    spec = SCHEMA[table][name]
-    if spec.kind not in ("float", "int"):
-        raise ScenarioError(f"{where}: {path} is a {spec.kind}, not a number; pass a list of scenarios to vary it")
-    data = scenario.data
-    if table == "controller.dob" and not data["controller.dob"]["enabled"]:
-        raise ScenarioError(f"{where}: controller.dob.enabled is false in this scenario")
-    if table == "controller.ismc" and not data["controller.ismc"]["enabled"]:
-        raise ScenarioError(f"{where}: controller.ismc.enabled is false in this scenario")
-    if path == "controller.ismc.phi" and data["controller.ismc"]["switching"] != "sat":
-        raise ScenarioError(f"{where}: phi is used only with controller.ismc.switching = 'sat'")
-    if path in ("controller.ismc.k1", "controller.ismc.k2") and data["controller.ismc"]["switching"] != "super_twisting":
-        raise ScenarioError(f"{where}: {name} is used only with controller.ismc.switching = 'super_twisting'")
-    if table == "controller.idapbc":
-        law = data["controller.idapbc"]["law"]
-        if name not in LAW_KEYS[law]:
-            raise ScenarioError(f"{where}: not a gain of law {law!r}; its gains are {', '.join(LAW_KEYS[law])}")
-    return spec
+    return number_field(scenario.data, path, f"overrides[{path!r}]")
 
 
 def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[list[str], list[np.ndarray]]:
@@ -170,6 +132,8 @@ def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[
                 raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values are {spec.allowed or 'finite numbers'}")
             if path == "sensor.seed" and value >= 2**53:
                 raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values in a batch are integers 0 ..= 2^53 - 1")
+            if path == "sim.metrics_from" and value > metrics_from_limit(scenario.data["sim"]):
+                raise ScenarioError(metrics_from_error(f"{where}[{i}]", value, scenario.data["sim"]))
         paths.append(path)
         columns.append(np.ascontiguousarray(floats))
     if n == 0:
@@ -179,16 +143,22 @@ def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[
 
 def scenario_for(scenario: Scenario, overrides: Mapping[str, Sequence[float]], index: int) -> Scenario:
     """The scenario of run ``index`` of an override batch, validated (for its trajectory or a
-    rerun with ``flexjoint.simulate``)."""
+    rerun with ``flexjoint.simulate``).
+
+    An override of ``plant.X`` changes the true plant only, as in the batch: the run's scenario
+    sets ``model.X`` to the base scenario's model explicitly (which would otherwise follow the plant).
+    """
     raw = scenario.to_toml_dict()
     for path, values in overrides.items():
         value = float(np.asarray(values, dtype=np.float64)[index])
-        m = _TERM_PATH.match(path)
+        m = TERM_PATH.match(path)
         if m:
-            table, name = _SIGNALS[m.group(1)]
+            table, name = SIGNALS[m.group(1)]
             raw[table][name][int(m.group(2) or 0)][m.group(3)] = value
             continue
         table, _, name = path.rpartition(".")
+        if table == "plant":
+            raw.setdefault("model", {}).setdefault(name, scenario.model[name])
         node = raw
         for part in [p for p in table.split(".") if p]:
             node = node.setdefault(part, {})

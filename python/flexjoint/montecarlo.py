@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .batch import BatchResult, scenario_for, simulate_batch
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario, ScenarioError, number_value
 
 #: Truncation of the normal distribution, in standard deviations.
 NORMAL_CLIP = 4.0
@@ -24,16 +24,9 @@ PERCENTILES = (5, 50, 95, 99)
 
 
 def nominal_value(scenario: Scenario, key: str) -> float:
-    """The scenario's value of a parameter path (a scenario key or a signal term's number)."""
-    if "[" in key:
-        signal, rest = key.split("[", 1)
-        index, field = rest.split("].", 1)
-        table, _, name = signal.rpartition(".")
-        terms = scenario.data[table][name]
-        if int(index) >= len(terms):
-            raise ScenarioError(f"montecarlo.vary: {key}: {signal} has {len(terms)} term(s)")
-        return float(terms[int(index)][field])
-    return float(scenario.get(key))
+    """The scenario's value of a parameter path (a scenario key or a signal term's number);
+    validation has checked every ``montecarlo.vary`` key."""
+    return number_value(scenario.data, key)
 
 
 def draw(scenario: Scenario, n: int, seed: int) -> dict[str, np.ndarray]:

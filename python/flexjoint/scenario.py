@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import copy
 import math
+import numbers
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,7 +85,7 @@ SCHEMA: dict[str, dict[str, Field]] = {
         **{k: Field(f.kind, None, f.check, f.allowed, f.doc + " (default: preset)") for k, f in _PLANT_KEYS.items()},
     },
     "model": {
-        k: Field(f.kind, None, f.check, f.allowed, f.doc + " of the controller's model (default: plant)")
+        k: Field(f.kind, None, f.check, f.allowed, f.doc + f" of the controller's model (default: follows plant.{k})")
         for k, f in _PLANT_KEYS.items()
     },
     "sim": {
@@ -92,7 +94,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "T": _number(10.0, _positive, "finite numbers > 0", "horizon [s]"),
         "decimate": Field("int", 1, lambda v: v >= 1, "integers >= 1", "log every n-th period"),
         "max_abs": _number(1e6, _positive, "finite numbers > 0", "a |state| or |tau_m| beyond this is divergence"),
-        "metrics_from": _number(2.0, _non_negative, "finite numbers >= 0", "start of the metrics window [s]"),
+        "metrics_from": _number(2.0, _non_negative, "finite numbers >= 0",
+                                "start of the metrics window [s]; < sim.T (at most the last period's start)"),
         "backend": Field("str", "builtin", lambda v: v in ("builtin", "mujoco"), "builtin, mujoco",
                          "plant engine: the Rust core, or MuJoCo (docs/backends.md)"),
     },
@@ -123,7 +126,8 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "tau_max": _number(None, _positive, "finite numbers > 0", "motor torque limit [N m] (default: none)"),
     },
     "montecarlo": {
-        "vary": Field("vary", [], doc="parameters drawn per run: a list of {key, dist, fraction}"),
+        "vary": Field("vary", [], doc="parameters drawn per run: a list of {key, dist, fraction}; key is a "
+                      "real-valued key or a signal term's number, e.g. disturbance.tau_f[0].amplitude"),
         "error_bound": _number(0.1, _positive, "finite numbers > 0", "a run meets the bound if RMS e <= this [rad]"),
         "worst": Field("int", 5, lambda v: 0 <= v <= 100, "integers 0 ..= 100", "worst runs written out for replay"),
     },
@@ -173,25 +177,40 @@ _TERM_KEYS = {
 }
 
 
+def _is_number(value: Any) -> bool:
+    """A real number, Python's or numpy's (numpy.float32, numpy.int64, ...); never a bool."""
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
+def _is_integer(value: Any) -> bool:
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+
+
 def _type_ok(kind: str, value: Any) -> bool:
     if kind == "float":
-        return isinstance(value, (int, float)) and not isinstance(value, bool)
+        return _is_number(value)
     if kind == "int":
-        return isinstance(value, int) and not isinstance(value, bool)
+        return _is_integer(value)
     return isinstance(value, {"bool": bool, "str": str}[kind])
 
 
 def _check_value(path: str, spec: Field, value: Any) -> Any:
     if not _type_ok(spec.kind, value):
         raise ScenarioError(f"{path}: expected {spec.kind}, got {type(value).__name__} {value!r}")
+    # Plain Python numbers from here on: numpy scalars would not survive TOML or the core.
+    if spec.kind == "float":
+        value = float(value)
+    elif spec.kind == "int":
+        value = int(value)
     if not spec.check(value):
         raise ScenarioError(f"{path} = {value!r}: allowed values are {spec.allowed}")
-    return float(value) if spec.kind == "float" else value
+    return value
 
 
 def _signal(path: str, value: Any, number_kind: str) -> list[dict]:
     """A signal is a number (a step at 0 or a constant) or a list of term tables."""
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
+    if _is_number(value):
+        value = float(value)
         if not math.isfinite(value):
             raise ScenarioError(f"{path} = {value!r}: allowed values are finite numbers")
         return [{"kind": number_kind, "amplitude": float(value), "omega": 0.0, "phase": 0.0, "t0": 0.0}]
@@ -256,6 +275,11 @@ def _table(path: str, given: dict, schema: dict[str, Field]) -> dict:
     return out
 
 
+def _keys_of_table(table: str) -> list[str]:
+    """The keys a table may hold: its values, then its sub-tables."""
+    return list(SCHEMA[table]) + [t.rpartition(".")[2] for t in SCHEMA if t and t.rpartition(".")[0] == table]
+
+
 def _split_tables(raw: dict) -> dict[str, dict]:
     """Flattens nested TOML tables into {"controller.dob": {...}, ...}; unknown keys are errors."""
     tables: dict[str, dict] = {name: {} for name in SCHEMA}
@@ -263,21 +287,129 @@ def _split_tables(raw: dict) -> dict[str, dict]:
     def walk(prefix: str, node: dict):
         for key, value in node.items():
             path = f"{prefix}.{key}" if prefix else key
-            if isinstance(value, dict) and path in SCHEMA:
+            if path in SCHEMA:
+                if not isinstance(value, dict):
+                    raise ScenarioError(f"{path}: expected a table (keys {', '.join(_keys_of_table(path))}), "
+                                        f"got {type(value).__name__} {value!r}")
                 walk(path, value)
             elif key in SCHEMA[prefix]:
                 tables[prefix][key] = value
             else:
-                allowed = list(SCHEMA[prefix]) + [t.rpartition(".")[2] for t in SCHEMA
-                                                  if t and t.rpartition(".")[0] == prefix]
-                raise ScenarioError(f"{path}: unknown key; allowed keys here are {', '.join(allowed)}")
+                raise ScenarioError(f"{path}: unknown key; allowed keys here are {', '.join(_keys_of_table(prefix))}")
 
     walk("", raw)
     return tables
 
 
+#: Keys that fix the time grid or the plant engine: shared by all runs of a batch.
+GRID_KEYS = ("sim.Ts", "sim.T", "sim.substeps", "sim.decimate", "sim.backend")
+#: The signals, by path: their (table, key).
+SIGNALS = {"reference.q_d": ("reference", "q_d"), "disturbance.tau_f": ("disturbance", "tau_f"),
+           "disturbance.tau_ext": ("disturbance", "tau_ext")}
+#: A number of a signal term: ``disturbance.tau_f[1].amplitude``; without an index, term 0.
+TERM_PATH = re.compile(r"^(reference\.q_d|disturbance\.tau_f|disturbance\.tau_ext)(?:\[(\d+)\])?\.(\w+)$")
+_TERM_NUMBERS = ("amplitude", "omega", "phase", "t0")
+
+
+#: Tables whose numbers describe a study, not a run.
+_STUDY_TABLES = ("montecarlo",)
+
+
+def _number_keys(table: str) -> list[str]:
+    return [k for k, f in SCHEMA.get(table, {}).items() if f.kind in ("float", "int")]
+
+
+def _term_field(data: dict, path: str, match: re.Match, where: str) -> Field:
+    signal, index, key = match.group(1), int(match.group(2) or 0), match.group(3)
+    if key not in _TERM_NUMBERS:
+        raise ScenarioError(f"{where}: a signal term's numbers are {', '.join(_TERM_NUMBERS)}")
+    table, name = SIGNALS[signal]
+    terms = data[table][name]
+    if index >= len(terms):
+        raise ScenarioError(f"{where}: {signal} has {len(terms)} term(s); term {index} does not exist "
+                            f"(allowed indices 0 ..= {len(terms) - 1})")
+    return _TERM_KEYS[key]
+
+
+def _check_key_is_used(data: dict, path: str, where: str) -> None:
+    """Refuses a number the scenario's composition never reads (a disabled block, the other law)."""
+    table, _, name = path.rpartition(".")
+    if table == "controller.dob" and not data["controller.dob"]["enabled"]:
+        raise ScenarioError(f"{where}: controller.dob.enabled is false in this scenario")
+    if table == "controller.ismc" and not data["controller.ismc"]["enabled"]:
+        raise ScenarioError(f"{where}: controller.ismc.enabled is false in this scenario")
+    if path == "controller.ismc.phi" and data["controller.ismc"]["switching"] != "sat":
+        raise ScenarioError(f"{where}: phi is used only with controller.ismc.switching = 'sat'")
+    if path in ("controller.ismc.k1", "controller.ismc.k2") and data["controller.ismc"]["switching"] != "super_twisting":
+        raise ScenarioError(f"{where}: {name} is used only with controller.ismc.switching = 'super_twisting'")
+    if table == "controller.idapbc":
+        law = data["controller.idapbc"]["law"]
+        if name not in LAW_KEYS[law]:
+            raise ScenarioError(f"{where}: not a gain of law {law!r}; its gains are {', '.join(LAW_KEYS[law])}")
+
+
+def number_field(data: dict, path: str, where: str) -> Field:
+    """The Field of a number that the runs of a batch may change: a scenario key (``plant.K``) or
+    a signal term's number (``disturbance.tau_f[0].amplitude``), after checking that the validated
+    scenario ``data`` has it and uses it. Errors start with ``where``."""
+    if path in GRID_KEYS:
+        raise ScenarioError(f"{where}: the time grid and backend are shared by the runs of an override batch; "
+                            "pass a list of scenarios to vary them")
+    match = TERM_PATH.match(path)
+    if match:
+        return _term_field(data, path, match, where)
+    table, _, name = path.rpartition(".")
+    if table not in SCHEMA or table in _STUDY_TABLES:
+        tables = [t for t in SCHEMA if _number_keys(t) and t not in _STUDY_TABLES]
+        raise ScenarioError(f"{where}: unknown key; allowed are keys of {', '.join(tables)}, "
+                            "or a signal term's number such as disturbance.tau_f[0].amplitude")
+    if name not in SCHEMA[table]:
+        raise ScenarioError(f"{where}: unknown key; the numbers of {table or 'the top level'} are "
+                            f"{', '.join(_number_keys(table)) or 'none'}")
+    spec = SCHEMA[table][name]
+    if spec.kind not in ("float", "int"):
+        raise ScenarioError(f"{where}: {path} is a {spec.kind}, not a number; pass a list of scenarios to vary it")
+    _check_key_is_used(data, path, where)
+    return spec
+
+
+def number_value(data: dict, path: str) -> float | None:
+    """The value of a path :func:`number_field` accepts, in the validated ``data``; None if unset
+    (``actuator.tau_max`` without a limit). The model's keys give the effective model."""
+    match = TERM_PATH.match(path)
+    if match:
+        table, name = SIGNALS[match.group(1)]
+        return float(data[table][name][int(match.group(2) or 0)][match.group(3)])
+    table, _, name = path.rpartition(".")
+    value = effective_model(data)[name] if table == "model" else data[table][name]
+    return None if value is None else float(value)
+
+
+def _check_vary_keys(data: dict) -> None:
+    """Every ``montecarlo.vary`` key must be a number of this scenario that a run can change."""
+    for i, entry in enumerate(data["montecarlo"]["vary"]):
+        key = entry["key"]
+        where = f"montecarlo.vary[{i}].key = {key!r}"
+        spec = number_field(data, key, where)
+        if spec.kind == "int":
+            raise ScenarioError(f"{where}: an integer key; allowed are real-valued keys "
+                                "(a draw nominal x (1 + fraction x noise) is not an integer)")
+        if number_value(data, key) is None:
+            raise ScenarioError(f"{where}: not set in this scenario; give it a nominal value to vary it")
+
+
+def effective_model(data: dict) -> dict:
+    """The controller's nominal model: each ``model`` key the scenario sets, else the plant's value."""
+    return {k: data["plant"][k] if data["model"][k] is None else data["model"][k] for k in _PLANT_KEYS}
+
+
 def validate(raw: dict) -> dict:
-    """Checks a raw scenario mapping and returns it complete, with every default filled in."""
+    """Checks a raw scenario mapping and returns it complete, with every default filled in.
+
+    The ``model`` keys the scenario does not set stay None: the controller's model follows the
+    plant there (:func:`effective_model`), also after the plant changes (``with_values``), and
+    :meth:`Scenario.to_toml_dict` does not write them out.
+    """
     if not isinstance(raw, dict):
         raise ScenarioError(f"scenario: expected a table, got {type(raw).__name__}")
     tables = _split_tables(raw)
@@ -291,9 +423,15 @@ def validate(raw: dict) -> dict:
     plant = dict(PRESETS[out["plant"]["preset"]])
     plant.update({k: v for k, v in out["plant"].items() if k in _PLANT_KEYS and v is not None})
     out["plant"] = {"preset": out["plant"]["preset"], **plant}
-    out["model"] = {k: (out["model"][k] if out["model"][k] is not None else plant[k]) for k in _PLANT_KEYS}
     _check_consistency(out)
+    _check_vary_keys(out)
     return out
+
+
+def metrics_from_limit(sim: dict) -> float:
+    """The latest start of the metrics window that still holds a control period: the start of the
+    last period, (steps - 1) Ts [s]."""
+    return (round(sim["T"] / sim["Ts"]) - 1) * sim["Ts"]
 
 
 def _check_consistency(s: dict) -> None:
@@ -303,13 +441,23 @@ def _check_consistency(s: dict) -> None:
         raise ScenarioError(f"sim.Ts = {sim['Ts']!r}: allowed values are <= sim.T = {sim['T']!r}")
     if steps > MAX_STEPS:
         raise ScenarioError(f"sim.T / sim.Ts = {steps:.3g} periods: allowed at most {MAX_STEPS:.0e}")
-    if s["controller.dob"]["enabled"] and not s["model"]["D"] > 0:
+    if sim["metrics_from"] > metrics_from_limit(sim):
+        raise ScenarioError(metrics_from_error("sim.metrics_from", sim["metrics_from"], sim))
+    if s["controller.dob"]["enabled"] and not effective_model(s)["D"] > 0:
         raise ScenarioError("model.D = 0 with controller.dob.enabled: allowed values are > 0 (G_n^-1 is improper for D = 0)")
+
+
+def metrics_from_error(where: str, value: float, sim: dict) -> str:
+    """Why a metrics window starting at ``value`` would hold no data (its metrics would all be NaN)."""
+    return (f"{where} = {value!r}: allowed values are < sim.T = {sim['T']!r}, at most {metrics_from_limit(sim):.10g} "
+            "(the start of the last control period), so that the metrics window holds data")
 
 
 @dataclass(frozen=True)
 class Scenario:
-    """A validated scenario. ``data`` holds every table with its defaults filled in."""
+    """A validated scenario. ``data`` holds every table with its defaults filled in, except the
+    ``model`` keys the scenario does not set: those are None, the controller's model follows the
+    plant there (``model`` and ``get("model.K")`` give the effective values)."""
 
     data: dict
     path: Path | None = field(default=None, compare=False)
@@ -326,15 +474,24 @@ class Scenario:
     def steps(self) -> int:
         return round(self.data["sim"]["T"] / self.data["sim"]["Ts"])
 
+    @property
+    def model(self) -> dict:
+        """The controller's nominal model M, mgl, K, D, B: the ``model`` keys set, else the plant's."""
+        return effective_model(self.data)
+
     def get(self, key: str) -> Any:
-        """A value by dotted path, e.g. ``"controller.dob.cutoff"``."""
+        """A value by dotted path, e.g. ``"controller.dob.cutoff"``; ``model.*`` is the effective model."""
         table, _, name = key.rpartition(".")
         if table not in self.data or name not in self.data[table]:
             raise ScenarioError(f"{key}: unknown key")
-        return self.data[table][name]
+        return self.model[name] if table == "model" else self.data[table][name]
 
     def with_values(self, values: dict[str, Any]) -> "Scenario":
-        """A copy with some keys changed (dotted paths), validated again."""
+        """A copy with some keys changed (dotted paths), validated again.
+
+        Numbers may be numpy scalars. The controller's model follows a changed ``plant.*`` key
+        unless this scenario sets the ``model.*`` key itself, as when the file says so.
+        """
         raw = self.to_toml_dict()
         for key, value in values.items():
             table, _, name = key.rpartition(".")
@@ -353,18 +510,20 @@ class Scenario:
         return Scenario(validate(raw), self.path)
 
     def to_toml_dict(self) -> dict:
-        """The scenario as nested tables, as a TOML file would hold it."""
+        """The scenario as nested tables, as a TOML file would hold it (the model keys the scenario
+        does not set are left out, so that the model keeps following the plant)."""
         raw: dict = {}
+        law = self.data["controller.idapbc"]["law"]
         for table, values in self.data.items():
+            given = {key: copy.deepcopy(value) for key, value in values.items() if value is not None
+                     and not (table == "controller.idapbc" and key in sum(LAW_KEYS.values(), ())
+                              and key not in LAW_KEYS[law])}
+            if not given:
+                continue  # a table with nothing set (no model keys, no torque limit) is left out
             node = raw
             for part in [p for p in table.split(".") if p]:
                 node = node.setdefault(part, {})
-            law = self.data["controller.idapbc"]["law"]
-            for key, value in values.items():
-                if table == "controller.idapbc" and key in sum(LAW_KEYS.values(), ()) and key not in LAW_KEYS[law]:
-                    continue
-                if value is not None:
-                    node[key] = copy.deepcopy(value)
+            node.update(given)
         return raw
 
     def to_core(self) -> dict:
@@ -381,7 +540,7 @@ class Scenario:
                 "noise_std": noise, "counts_per_rev": sensor["counts_per_rev"], "delay": sensor["delay"],
                 "seed": sensor["seed"]},
             "friction": dict(friction) if friction["viscous"] or friction["coulomb"] else None,
-            "model": dict(s["model"]),
+            "model": self.model,
             "sim": {
                 "Ts": s["sim"]["Ts"], "substeps": s["sim"]["substeps"], "steps": self.steps,
                 "x0": [s["initial"][k] for k in ("q", "dq", "th", "dth")],
@@ -404,20 +563,38 @@ class Scenario:
         }
 
 
+def _read_text(path: Path) -> str:
+    """The file's text as UTF-8 (what TOML requires); every reason it cannot be read is a
+    ScenarioError naming the path."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file") from None
+    except IsADirectoryError:
+        raise ScenarioError(f"{path}: is a directory; expected a scenario TOML file") from None
+    except PermissionError:
+        raise ScenarioError(f"{path}: permission denied; the scenario file cannot be read") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot be read: {e.strerror or e}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not UTF-8 text (byte 0x{data[e.start]:02x} at offset {e.start}); "
+                            "a scenario file must be saved as UTF-8") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Reads and validates a scenario TOML file.
 
     Raises
     ------
     ScenarioError
-        If the file cannot be parsed or a key is unknown, mistyped or out of range; the message
-        names the file and the key.
+        If the file cannot be read (missing, a directory, no permission, not UTF-8) or parsed, or
+        a key is unknown, mistyped or out of range; the message names the file and the key.
     """
     path = Path(path)
     try:
-        raw = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such scenario file") from None
+        raw = tomllib.loads(_read_text(path))
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
     try:
