@@ -5,12 +5,12 @@ write metrics.json and REPORT.md."""
 
 from __future__ import annotations
 
-import json
 import shutil
 import sys
 from pathlib import Path
 
-from . import claims, montecarlo, plots
+from . import claims, plots, strictjson
+from .montecarlo import histogram, montecarlo, summary_markdown
 from .api import simulate
 from .result import METRIC_DOCS
 from .scenario import load_scenario
@@ -41,7 +41,7 @@ def run_all(scenario_dir: Path = SCENARIOS, law: str = "paper", progress=None) -
 
 def robustness_study(n: int = MC_RUNS, seed: int = MC_SEED, progress=None) -> dict:
     """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each)."""
-    return {label: montecarlo.montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
+    return {label: montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
                                          progress=progress)
             for label, name in STUDY.items()}
 
@@ -57,7 +57,7 @@ def robustness_block(study: dict) -> str:
         "`make reproduce`, or one controller with "
         f"`flexjoint montecarlo scenarios/robustness/{first.scenario.name}.toml --n {first.n} --seed {first.seed}`.",
         "",
-        montecarlo.summary_markdown(study),
+        summary_markdown(study),
         ROBUST_END,
     ])
 
@@ -165,9 +165,9 @@ def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: in
     if mc_runs:
         progress(f"Monte Carlo: {mc_runs} runs for each of {', '.join(STUDY)}")
         study = robustness_study(mc_runs, progress=None if sys.stderr.isatty() else False)
-        montecarlo.histogram(study, out / "robustness.png")
+        histogram(study, out / "robustness.png")
         metrics["robustness"] = {label: r.summary() for label, r in study.items()}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
+    strictjson.write(out / "metrics.json", metrics)
     (out / "REPORT.md").write_text(report(all_runs, verdicts, figures, study))
     if readme is not None:
         figure_dir = readme.parent / "docs" / "figures"

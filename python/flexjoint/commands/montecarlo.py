@@ -7,9 +7,9 @@ that `flexjoint simulate` replays exactly.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from .. import strictjson
 from ..montecarlo import histogram, montecarlo, summary_markdown, write_worst
 from ..scenario import load_scenario
 
@@ -32,7 +32,7 @@ def run(args) -> int:
                               "diverged": bool(result.batch["diverged"][i]), "scenario": str(p)}
                              for i, p in zip(result.worst(), worst)]
     summary["seed"] = args.seed
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    strictjson.write(out / "summary.json", summary)  # percentiles of no bounded runs are null
     histogram({scenario.name: result}, out / "histogram.png")
     print(summary_markdown({scenario.name: result}))
     print("\nworst runs (replay with `flexjoint simulate FILE`):")

@@ -5,9 +5,9 @@ Exits non-zero, with the time and signal, if the simulation diverges.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from .. import strictjson
 from ..api import simulate
 
 
@@ -23,7 +23,7 @@ def run(args) -> int:
     csv = result.to_csv(out / f"{result.scenario.name}.csv")
     png = out / f"{result.scenario.name}.png"
     result.plot(path=png)
-    (out / "metrics.json").write_text(json.dumps(result.metrics(), indent=2) + "\n")
+    strictjson.write(out / "metrics.json", result.metrics())  # a metric that does not exist is null
     print(result.message())
     print(f"wrote {csv}, {png}, {out / 'metrics.json'}")
     result.check()
