@@ -113,3 +113,28 @@ def test_plot_and_csv(tmp_path, both):
     assert header.startswith("t [s],q [rad],dq [rad/s]")
     data = np.loadtxt(path, delimiter=",", skiprows=1, max_rows=5)
     assert np.allclose(data[:, 1], both["q"][:5])
+
+
+def test_a_run_without_its_trajectory_says_so_and_how_to_keep_one(tmp_path, both):
+    r = fj.simulate(PAPER / "proposed_both.toml", log=False)
+    assert not r.logged and both.logged
+    asks = {"signal 'q'": lambda: r["q"], "signal 'e'": lambda: r.e, "signal 't'": lambda: r["t"],
+            "plot": lambda: r.plot(), "to_csv": lambda: r.to_csv(tmp_path / "run.csv")}
+    for asked, ask in asks.items():
+        with pytest.raises(fj.NoTrajectoryError) as info:
+            ask()
+        message = str(info.value)
+        assert message.startswith(f"proposed_both: {asked} needs the trajectory, and this run kept none")
+        assert "flexjoint.simulate(scenario, log=True)" in message
+    assert not (tmp_path / "run.csv").exists(), "no empty CSV is written"
+    assert r.metrics() == both.metrics()
+
+
+def test_results_have_short_reprs(both):
+    diverged = fj.simulate(fj.scenario_from_dict(UNSTABLE))
+    metrics_only = fj.simulate(PAPER / "proposed_both.toml", log=False)
+    assert repr(both) == ("SimulationResult('proposed_both', 100000 steps, 100000 samples of "
+                          f"{', '.join(SIGNALS)}, completed)")
+    assert repr(metrics_only) == "SimulationResult('proposed_both', 100000 steps, no trajectory (log=False), completed)"
+    assert repr(diverged).endswith(f"diverged at t = {diverged.divergence['t']:.6g} s in {diverged.divergence['signal']})")
+    assert all(len(repr(r)) < 200 for r in (both, diverged, metrics_only))

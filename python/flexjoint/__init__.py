@@ -6,7 +6,7 @@ mode control around it — a Rust engine behind a Python API and the ``flexjoint
 
 from .api import Controller, simulate
 from .batch import BatchResult, simulate_batch
-from .result import SimulationDiverged, SimulationResult
+from .result import NoTrajectoryError, SimulationDiverged, SimulationResult
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 
 __all__ = [

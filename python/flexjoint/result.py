@@ -34,6 +34,10 @@ class SimulationDiverged(RuntimeError):
     """Raised by :meth:`SimulationResult.check` when a run stopped early."""
 
 
+class NoTrajectoryError(LookupError):
+    """A signal, plot or CSV was asked of a run that kept no trajectory (``simulate(..., log=False)``)."""
+
+
 @dataclass
 class SimulationResult:
     """Arrays by signal name (``result["q"]``, ``result.e``), at the control rate or decimated.
@@ -45,6 +49,9 @@ class SimulationResult:
         t, q, dq, th, dth, q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat (see ``UNITS``).
     divergence : dict or None
         ``{"t", "signal", "value"}`` where the run stopped, None if it ran to the end.
+
+    A run simulated with ``log=False`` keeps its metrics only: asking it for a signal, a plot or
+    a CSV raises :class:`NoTrajectoryError`.
     """
 
     scenario: Scenario
@@ -53,7 +60,29 @@ class SimulationResult:
     steps: int
     divergence: dict | None
 
+    def __repr__(self) -> str:
+        kept = (f"{len(self.columns['t'])} samples of {', '.join(self.columns)}" if self.logged
+                else "no trajectory (log=False)")
+        return f"SimulationResult({self.scenario.name!r}, {self.steps} steps, {kept}, {self._ending()})"
+
+    def _ending(self) -> str:
+        if self.divergence is None:
+            return "completed"
+        return f"diverged at t = {self.divergence['t']:.6g} s in {self.divergence['signal']}"
+
+    @property
+    def logged(self) -> bool:
+        """True if the run kept its trajectory (``simulate(..., log=True)``, the default)."""
+        return bool(self.columns)
+
+    def _require_trajectory(self, asked: str) -> None:
+        if not self.logged:
+            raise NoTrajectoryError(
+                f"{self.scenario.name}: {asked} needs the trajectory, and this run kept none (it was simulated "
+                "with log=False; metrics() is all it has); keep one with flexjoint.simulate(scenario, log=True)")
+
     def __getitem__(self, name: str) -> np.ndarray:
+        self._require_trajectory(f"signal {name!r}")
         if name == "e":
             return self.e
         try:
@@ -64,6 +93,7 @@ class SimulationResult:
     @property
     def e(self) -> np.ndarray:
         """Link tracking error e = q - q_d (eq. 11)."""
+        self._require_trajectory("signal 'e'")
         return self.columns["q"] - self.columns["q_d"]
 
     @property
@@ -90,6 +120,7 @@ class SimulationResult:
 
     def to_csv(self, path: str | Path) -> Path:
         """Writes the log as CSV with a header row ``name [unit]``."""
+        self._require_trajectory("to_csv")
         path = Path(path)
         names = list(self.columns)
         header = ",".join(f"{n} [{UNITS[n]}]" for n in names)
@@ -99,7 +130,8 @@ class SimulationResult:
 
     def plot(self, panels=("e", ("th_d", "th"), "tau_m", "sigma"), path: str | Path | None = None):
         """Signals against time, one panel per item of ``panels`` (a name, or a tuple of names
-        sharing a panel); saves to ``path`` if given. Returns the matplotlib Figure."""
+        sharing a panel); saves to ``path`` if given (creating its folder). Returns the matplotlib Figure."""
+        self._require_trajectory("plot")
         from .plots import plot_result
 
         return plot_result(self, panels, path)
