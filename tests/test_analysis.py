@@ -231,3 +231,33 @@ def test_stability_is_not_monotone_in_the_motor_stiffness():
     s = _base(**{"controller.idapbc.law": "matched"})
     verdicts = {kp: A.analyze(s.with_values({"controller.idapbc.Kp": kp})).stable for kp in (10.0, 100.0, 1e4)}
     assert verdicts == {10.0: True, 100.0: False, 1e4: True}
+
+
+def test_an_unstable_loop_predicts_no_amplitude():
+    a = A.analyze(_base(**{"controller.link.kp": 5.0, "disturbance.tau_ext": _sine(1.0)}))
+    assert a.predicted_amplitude is None
+    assert a.lines()[-1] == "predicted steady-state amplitude of e (no ISMC): unstable: no steady-state amplitude"
+
+
+def test_a_loop_without_crossover_or_dob_is_described_as_such():
+    a = A.analyze(_base(**{"controller.dob.enabled": False, "controller.gravity_ff": True}))
+    assert not np.isfinite(a.margins["w_pm"]), "this loop has no gain crossover"
+    text = "\n".join(a.lines())
+    assert "no gain crossover" in text
+    assert "nan rad/s" not in text and "inf deg" not in text
+    assert "DOB" not in text, "no DOB wording for a loop without a DOB"
+    assert text.endswith("0 rad (no sine disturbance)")
+
+
+def test_analysis_repr_gives_the_headline_numbers():
+    a = A.analyze(_base(**{"disturbance.tau_ext": _sine(1.0)}))
+    text = repr(a)
+    assert len(text) < 300
+    assert text.startswith("Analysis('idapbc_none': stable, spectral radius ")
+    assert f"phase margin {a.margins['pm_deg']:.4g} deg" in text and f"{a.predicted_amplitude:.5g} rad" in text
+
+
+def test_analyze_simulate_without_a_sine_disturbance_says_there_is_nothing_to_compare(tmp_path, capsys):
+    rc = main(["analyze", str(PAPER / "idapbc_none.toml"), "--simulate", "--out", str(tmp_path)])
+    assert rc == 0
+    assert "this scenario has none" in capsys.readouterr().out

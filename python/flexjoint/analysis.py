@@ -366,11 +366,15 @@ def ideal_motor_gain(scenario: Scenario, omega: float) -> complex:
     return complex(pd / (1 + g * c))
 
 
+def sine_frequencies(scenario: Scenario) -> list[float]:
+    """Angular frequencies of the sine terms of tau_f and tau_ext [rad/s], none if there are none."""
+    return sorted({t["omega"] for key in ("disturbance.tau_f", "disturbance.tau_ext")
+                   for t in scenario.get(key) if t["kind"] == "sine" and t["omega"] > 0})
+
+
 def disturbance_frequencies(scenario: Scenario) -> list[float]:
     """Angular frequencies of the sine terms of tau_f and tau_ext [rad/s] (5 rad/s if none)."""
-    omegas = sorted({t["omega"] for key in ("disturbance.tau_f", "disturbance.tau_ext")
-                     for t in scenario.get(key) if t["kind"] == "sine" and t["omega"] > 0})
-    return omegas or [5.0]
+    return sine_frequencies(scenario) or [5.0]
 
 
 def gain(sys: control.StateSpace, inp: str, out: str, omega: float) -> complex:
@@ -395,9 +399,18 @@ def predicted_error_amplitude(scenario: Scenario, sys: control.StateSpace | None
     return total
 
 
+def has_sine_disturbance(scenario: Scenario) -> bool:
+    """True if tau_f or tau_ext has a sine term (else the gains are given at the paper's 5 rad/s)."""
+    return bool(sine_frequencies(scenario))
+
+
 @dataclass
 class Analysis:
-    """Everything ``flexjoint analyze`` reports (see :func:`analyze`)."""
+    """Everything ``flexjoint analyze`` reports (see :func:`analyze`).
+
+    ``predicted_amplitude`` is None when the linearised loop (continuous or sampled) is unstable:
+    there is then no steady state to predict.
+    """
 
     scenario: Scenario
     closed_loop: control.StateSpace
@@ -409,21 +422,37 @@ class Analysis:
     motor_dc_gain: float
     motor_dc_gain_held: float
     gains: dict
-    predicted_amplitude: float
+    predicted_amplitude: float | None
     operating_point: float
     rest: dict
 
+    def __repr__(self) -> str:
+        verdict = "stable" if self.stable and self.discrete_stable else "UNSTABLE"
+        m = self.margins
+        return (f"Analysis({self.scenario.name!r}: {verdict}, spectral radius {self.discrete_radius:.9f} at "
+                f"Ts = {self.scenario.get('sim.Ts'):g} s, {_phase_margin_text(m)}, "
+                f"predicted amplitude of e: {_amplitude_text(self)})")
+
+    @property
+    def has_dob(self) -> bool:
+        return bool(self.scenario.get("controller.dob.enabled"))
+
     def lines(self) -> list[str]:
         """The report as text lines, the stability verdict first."""
-        s = self.scenario
-        out = [f"{s.name}: closed loop linearised at q* = {self.operating_point:g} rad, ISMC off: "
-               + ("STABLE" if self.stable else "UNSTABLE")
-               + f"; sampled at Ts = {s.get('sim.Ts'):g} s: spectral radius {self.discrete_radius:.9f} "
-               + ("(stable)" if self.discrete_stable else "(UNSTABLE)")]
-        r = self.rest
-        out.append(f"rest point (T-eq. 33): q = {r['q']:.7g} rad (static error e = {r['e']:.4g} rad), "
-                   f"th = {r['th']:.7g} rad, th_d = {r['th_d']:.7g} rad, th - th_d = {r['th'] - r['th_d']:.5g} rad")
-        out.append("closed-loop poles [1/s]:")
+        return (self._verdict_lines() + self._pole_lines() + self._loop_lines() + self._gain_lines()
+                + [f"predicted steady-state amplitude of e (no ISMC): {_amplitude_text(self)}"])
+
+    def _verdict_lines(self) -> list[str]:
+        s, r = self.scenario, self.rest
+        return [f"{s.name}: closed loop linearised at q* = {self.operating_point:g} rad, ISMC off: "
+                + ("STABLE" if self.stable else "UNSTABLE")
+                + f"; sampled at Ts = {s.get('sim.Ts'):g} s: spectral radius {self.discrete_radius:.9f} "
+                + ("(stable)" if self.discrete_stable else "(UNSTABLE)"),
+                f"rest point (T-eq. 33): q = {r['q']:.7g} rad (static error e = {r['e']:.4g} rad), "
+                f"th = {r['th']:.7g} rad, th_d = {r['th_d']:.7g} rad, th - th_d = {r['th'] - r['th_d']:.5g} rad"]
+
+    def _pole_lines(self) -> list[str]:
+        out = ["closed-loop poles [1/s]:"]
         for p in sorted(self.poles, key=lambda z: (z.real, z.imag)):
             if p.imag < -1e-9:
                 continue
@@ -431,22 +460,55 @@ class Analysis:
             zeta = -p.real / wn if wn > 0 else float("nan")
             txt = f"{p.real:.6g}" + (f" +/- {p.imag:.6g}j" if p.imag > 1e-9 else "")
             out.append(f"  {txt:34s} |p| = {wn:10.5g}  zeta = {zeta:8.4f}")
+        return out
+
+    def _loop_lines(self) -> list[str]:
         m = self.margins
-        out.append("loop broken at the motor reference th_d (L = -th_d/th_d_in):")
-        out.append(f"  gain margin {m['gm_db']:.4g} dB at {m['w_gm']:.5g} rad/s, phase margin {m['pm_deg']:.4g} deg "
-                   f"at {m['w_pm']:.5g} rad/s, stability margin (min |1 + L|) {m['sm']:.4g} at {m['w_sm']:.5g} rad/s")
-        out.append(f"  motor loop DC gain th/th_d: {self.motor_dc_gain_held:.5g} with the link held, "
-                   f"{self.motor_dc_gain:.5g} with the link free (the DOB's nominal model assumes 1)")
-        out.append("gain to the link error e at the disturbance frequency:")
+        nominal = " (the DOB's nominal model assumes 1)" if self.has_dob else ""
+        return ["loop broken at the motor reference th_d (L = -th_d/th_d_in):",
+                f"  {_gain_margin_text(m)}, {_phase_margin_text(m)}, {_stability_margin_text(m)}",
+                f"  motor loop DC gain th/th_d: {self.motor_dc_gain_held:.5g} with the link held, "
+                f"{self.motor_dc_gain:.5g} with the link free{nominal}"]
+
+    def _gain_lines(self) -> list[str]:
+        where = ("at the disturbance frequency" if has_sine_disturbance(self.scenario)
+                 else "at 5 rad/s (the scenario has no sine disturbance; the paper's frequency)")
+        out = [f"gain to the link error e {where}:"]
         for w, g in self.gains.items():
             out.append(f"  w = {w:g} rad/s: |e/tau_ext| = {abs(g['tau_ext']):.5g} rad/(N m) "
                        f"({np.degrees(np.angle(g['tau_ext'])):.4g} deg), |e/tau_f| = {abs(g['tau_f']):.5g} rad/(N m) "
                        f"({np.degrees(np.angle(g['tau_f'])):.4g} deg)")
+        assumption = "the DOB's nominal assumption" if self.has_dob else "an ideal motor loop"
         for w in self.gains:
-            out.append(f"  w = {w:g} rad/s with the motor tracking th_d exactly (the DOB's nominal assumption): "
+            out.append(f"  w = {w:g} rad/s with the motor tracking th_d exactly ({assumption}): "
                        f"|e/tau_ext| = {abs(ideal_motor_gain(self.scenario, w)):.5g} rad/(N m)")
-        out.append(f"predicted steady-state amplitude of e (no ISMC): {self.predicted_amplitude:.5g} rad")
         return out
+
+
+def _gain_margin_text(m: dict) -> str:
+    if not math.isfinite(m["w_gm"]):
+        return "no phase crossover (gain margin infinite)"
+    return f"gain margin {m['gm_db']:.4g} dB at {m['w_gm']:.5g} rad/s"
+
+
+def _phase_margin_text(m: dict) -> str:
+    if not math.isfinite(m["w_pm"]):
+        return "no gain crossover (|L| never crosses 1; phase margin infinite)"
+    return f"phase margin {m['pm_deg']:.4g} deg at {m['w_pm']:.5g} rad/s"
+
+
+def _stability_margin_text(m: dict) -> str:
+    if not math.isfinite(m["w_sm"]):
+        return "stability margin (min |1 + L|) not found"
+    return f"stability margin (min |1 + L|) {m['sm']:.4g} at {m['w_sm']:.5g} rad/s"
+
+
+def _amplitude_text(a: "Analysis") -> str:
+    if a.predicted_amplitude is None:
+        return "unstable: no steady-state amplitude"
+    if not has_sine_disturbance(a.scenario):
+        return f"{a.predicted_amplitude:.5g} rad (no sine disturbance)"
+    return f"{a.predicted_amplitude:.5g} rad"
 
 
 def _margins(loop: control.StateSpace) -> dict:
@@ -481,8 +543,10 @@ def analyze(scenario: Scenario) -> Analysis:
     held, free = motor_dc_gains(scenario)
     gains = {w: {"tau_ext": gain(sys, "tau_ext", "e", w), "tau_f": gain(sys, "tau_f", "e", w)}
              for w in disturbance_frequencies(scenario)}
-    return Analysis(scenario, sys, poles, stable, radius, radius < 1.0, margins, free, held, gains,
-                    predicted_error_amplitude(scenario, sys), rest["q"], rest)
+    discrete_stable = radius < 1.0
+    amplitude = predicted_error_amplitude(scenario, sys) if stable and discrete_stable else None
+    return Analysis(scenario, sys, poles, stable, radius, discrete_stable, margins, free, held, gains,
+                    amplitude, rest["q"], rest)
 
 
 def bode_plots(analysis: Analysis, path: str | Path) -> Path:
@@ -490,16 +554,14 @@ def bode_plots(analysis: Analysis, path: str | Path) -> Path:
 
     Returns the path written.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from .plots import new_figure
 
     path = Path(path)
     w = np.logspace(-1, 4, 600)
     sys = analysis.closed_loop
     loop = motor_reference_loop(analysis.scenario)
-    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    fig = new_figure(path, figsize=(11, 7))
+    axes = fig.subplots(2, 2, sharex=True)
     for col, (label, resp) in enumerate([
         ("closed loop: e / tau_ext, e / tau_f", [("e/tau_ext", [gain(sys, "tau_ext", "e", x) for x in w]),
                                                  ("e/tau_f", [gain(sys, "tau_f", "e", x) for x in w])]),
@@ -523,5 +585,4 @@ def bode_plots(analysis: Analysis, path: str | Path) -> Path:
     fig.suptitle(f"{analysis.scenario.name}: linearised at q* = {analysis.operating_point:g} rad (ISMC off)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis import analyze, bode_plots
+from ..analysis import analyze, bode_plots, has_sine_disturbance
 from ..api import simulate
 from ..scenario import as_scenario
 
@@ -50,6 +50,9 @@ def run(args) -> int:
         return 1
     if args.simulate:
         omegas = list(a.gains)
+        if not has_sine_disturbance(scenario):
+            print("--simulate compares the steady-state amplitude under a sine disturbance; this scenario has none")
+            return 0
         if len(omegas) != 1:
             print("--simulate compares one disturbance frequency; this scenario has", omegas)
             return 0
