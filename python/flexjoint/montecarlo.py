@@ -110,12 +110,10 @@ def summary_markdown(results: dict[str, MonteCarloResult]) -> str:
 
 def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     """Histograms of RMS e and peak |tau_m| of the bounded runs, one colour per study."""
-    import matplotlib
+    from .plots import new_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.5))
+    fig = new_figure(path, figsize=(10, 3.5))
+    left, right = fig.subplots(1, 2)
     for name, r in results.items():
         ok = r.batch.completed & ~r.batch["diverged"]
         left.hist(r.batch["rms_e"][ok], bins=40, alpha=0.6, label=name)
@@ -130,7 +128,6 @@ def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     fig.suptitle(f"Monte Carlo, N = {first.n}, seed {first.seed}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 

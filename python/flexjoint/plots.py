@@ -1,16 +1,18 @@
-"""Figures: one run's signals, and the paper's Figs. 3-8 re-drawn from the Section IV runs."""
+"""Figures: one run's signals, and the paper's Figs. 3-8 re-drawn from the Section IV runs.
+
+The user's matplotlib backend is left alone (importing this module selects none, so notebooks
+and GUIs keep theirs). A figure that is only saved is drawn on a ``matplotlib.figure.Figure``
+outside pyplot, which needs no display and leaves no figure open; one that is returned for
+display is a pyplot figure on whatever backend is in use.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .result import UNITS  # noqa: E402
+from .result import UNITS
 
 LABELS = {
     "idapbc_none": "IDA-PBC, no disturbance",
@@ -24,11 +26,23 @@ LABELS = {
 }
 
 
+def new_figure(path=None, **kwargs):
+    """A figure to draw on: detached from pyplot if it is to be saved to ``path`` (no display
+    needed, nothing left open), a pyplot figure if it is returned for display (``path`` None)."""
+    if path is not None:
+        from matplotlib.figure import Figure
+
+        return Figure(**kwargs)
+    import matplotlib.pyplot as plt
+
+    return plt.figure(**kwargs)
+
+
 def _save(fig, path):
     fig.tight_layout()
     if path is not None:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=110)
-        plt.close(fig)
     return fig
 
 
@@ -36,7 +50,8 @@ def plot_result(result, panels, path=None):
     """One panel per item of ``panels`` against time; an item is a signal name or a tuple of
     names that share a panel (and a unit)."""
     panels = [(p,) if isinstance(p, str) else tuple(p) for p in panels]
-    fig, axes = plt.subplots(len(panels), 1, sharex=True, figsize=(8, 2.0 * len(panels)), squeeze=False)
+    fig = new_figure(path, figsize=(8, 2.0 * len(panels)))
+    axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)
     t = result["t"]
     for ax, names in zip(axes[:, 0], panels):
         for name in names:
@@ -52,7 +67,8 @@ def plot_result(result, panels, path=None):
 
 
 def _errors(runs, names, title, path):
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig = new_figure(path, figsize=(7, 3.2))
+    ax = fig.subplots()
     for name in names:
         ax.plot(runs[name]["t"], runs[name].e, label=LABELS.get(name, name), lw=0.9)
     ax.set_xlabel("t [s]")
@@ -75,7 +91,8 @@ def fig4(runs, path):
 
 def fig5(runs, path):
     r = runs["proposed_mismatched"]
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig = new_figure(path, figsize=(7, 3.2))
+    ax = fig.subplots()
     ax.plot(r["t"], r["th_d"], label="th_d (motor reference)", lw=1.0)
     ax.plot(r["t"], r["th"], label="th (motor angle)", lw=0.9, ls="--")
     ax.set_xlabel("t [s]")
@@ -92,7 +109,8 @@ def fig6(runs, path):
 
 def fig7(runs, path):
     r = runs["proposed_both"]
-    fig, (ax, zoom) = plt.subplots(1, 2, figsize=(9, 3.2), gridspec_kw={"width_ratios": [3, 1]})
+    fig = new_figure(path, figsize=(9, 3.2))
+    ax, zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [3, 1]})
     ax.plot(r["t"], r["tau_m"], lw=0.3)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tau_m [N m]")
@@ -117,7 +135,8 @@ def link_row_of_s(result) -> np.ndarray:
 def fig8(runs, path):
     names = ["proposed_matched", "proposed_mismatched", "ismc_nodob_mismatched"]
     labels = ["proposed, matched", "proposed, mismatched", "ISMC without DOB, mismatched"]
-    fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(7, 5))
+    fig = new_figure(path, figsize=(7, 5))
+    top, bottom = fig.subplots(2, 1, sharex=True)
     for name, label in zip(names, labels):
         top.plot(runs[name]["t"], runs[name]["sigma"], label=label, lw=0.4, alpha=0.8)
         bottom.plot(runs[name]["t"], link_row_of_s(runs[name]), label=label, lw=0.9)
