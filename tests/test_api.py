@@ -138,3 +138,12 @@ def test_results_have_short_reprs(both):
     assert repr(metrics_only) == "SimulationResult('proposed_both', 100000 steps, no trajectory (log=False), completed)"
     assert repr(diverged).endswith(f"diverged at t = {diverged.divergence['t']:.6g} s in {diverged.divergence['signal']})")
     assert all(len(repr(r)) < 200 for r in (both, diverged, metrics_only))
+
+
+def test_analyze_and_montecarlo_are_exported_as_the_commands_are_named():
+    from flexjoint.analysis import analyze
+    from flexjoint.montecarlo import MonteCarloResult, draw, montecarlo
+
+    assert fj.analyze is analyze and fj.montecarlo is montecarlo and fj.MonteCarloResult is MonteCarloResult
+    assert callable(draw), "the module's other names stay importable"
+    assert {"analyze", "montecarlo", "Analysis", "NoTrajectoryError"} <= set(fj.__all__) <= set(dir(fj))

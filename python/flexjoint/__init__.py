@@ -2,15 +2,36 @@
 
 Backstepping disturbance observer on the link side, IDA-PBC on the motor side, integral sliding
 mode control around it — a Rust engine behind a Python API and the ``flexjoint`` command.
+
+``flexjoint.montecarlo`` is the function that runs a study (as the command of the same name);
+its module's other names are imported from it: ``from flexjoint.montecarlo import draw``.
 """
 
 from .api import Controller, simulate
 from .batch import BatchResult, simulate_batch
+from .montecarlo import MonteCarloResult, montecarlo
 from .result import NoTrajectoryError, SimulationDiverged, SimulationResult
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 
 __all__ = [
-    "BatchResult", "Controller", "Scenario", "ScenarioError", "SimulationDiverged", "SimulationResult",
-    "load_scenario", "scenario_from_dict", "simulate", "simulate_batch",
+    "Analysis", "BatchResult", "Controller", "MonteCarloResult", "NoTrajectoryError", "Scenario", "ScenarioError",
+    "SimulationDiverged", "SimulationResult", "analyze", "load_scenario", "montecarlo", "scenario_from_dict",
+    "simulate", "simulate_batch",
 ]
 __version__ = "0.1.0"
+
+#: Imported on first use: the linear analysis loads python-control and SciPy, which would
+#: otherwise slow down every ``import flexjoint`` (and every command) by about a second.
+_LAZY = {"Analysis": "analysis", "analyze": "analysis"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'flexjoint' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
