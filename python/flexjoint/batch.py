@@ -318,7 +318,8 @@ def simulate_batch(
         Every scalar number of the scenario can vary except the time grid (``sim.Ts``, ``sim.T``,
         ``sim.substeps``; vary those with a list of scenarios); values are checked like scenario
         keys. Overriding ``plant.*`` changes
-        the true plant only; the controller's nominal ``model.*`` stays as the scenario sets it.
+        the true plant only; the controller's nominal ``model.*`` stays the scenario's model
+        (a model key the scenario does not set keeps the base plant's value).
     threads : int, optional
         Worker threads (default: one per core). Results do not depend on it.
     trajectories : sequence of int
