@@ -31,7 +31,6 @@ METRICS = tuple(METRIC_DOCS)
 STATUS = ("steps", "completed", "diverged", "divergence_t", "divergence_value", "divergence_signal")
 
 
-
 @dataclass
 class BatchResult:
     """One row per run: the overridden parameters, the metrics and how each run ended.

@@ -319,7 +319,7 @@ def _number_keys(table: str) -> list[str]:
     return [k for k, f in SCHEMA.get(table, {}).items() if f.kind in ("float", "int")]
 
 
-def _term_field(data: dict, path: str, match: re.Match, where: str) -> Field:
+def _term_field(data: dict, match: re.Match, where: str) -> Field:
     signal, index, key = match.group(1), int(match.group(2) or 0), match.group(3)
     if key not in _TERM_NUMBERS:
         raise ScenarioError(f"{where}: a signal term's numbers are {', '.join(_TERM_NUMBERS)}")
@@ -357,7 +357,7 @@ def number_field(data: dict, path: str, where: str) -> Field:
                             "pass a list of scenarios to vary them")
     match = TERM_PATH.match(path)
     if match:
-        return _term_field(data, path, match, where)
+        return _term_field(data, match, where)
     table, _, name = path.rpartition(".")
     if table not in SCHEMA or table in _STUDY_TABLES:
         tables = [t for t in SCHEMA if _number_keys(t) and t not in _STUDY_TABLES]
