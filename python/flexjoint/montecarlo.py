@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .batch import BatchResult, scenario_for, simulate_batch
-from .scenario import Scenario, ScenarioError
+from .scenario import Scenario, ScenarioError, number_value
 
 #: Truncation of the normal distribution, in standard deviations.
 NORMAL_CLIP = 4.0
@@ -24,16 +24,9 @@ PERCENTILES = (5, 50, 95, 99)
 
 
 def nominal_value(scenario: Scenario, key: str) -> float:
-    """The scenario's value of a parameter path (a scenario key or a signal term's number)."""
-    if "[" in key:
-        signal, rest = key.split("[", 1)
-        index, field = rest.split("].", 1)
-        table, _, name = signal.rpartition(".")
-        terms = scenario.data[table][name]
-        if int(index) >= len(terms):
-            raise ScenarioError(f"montecarlo.vary: {key}: {signal} has {len(terms)} term(s)")
-        return float(terms[int(index)][field])
-    return float(scenario.get(key))
+    """The scenario's value of a parameter path (a scenario key or a signal term's number);
+    validation has checked every ``montecarlo.vary`` key."""
+    return number_value(scenario.data, key)
 
 
 def draw(scenario: Scenario, n: int, seed: int) -> dict[str, np.ndarray]:
@@ -117,12 +110,10 @@ def summary_markdown(results: dict[str, MonteCarloResult]) -> str:
 
 def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     """Histograms of RMS e and peak |tau_m| of the bounded runs, one colour per study."""
-    import matplotlib
+    from .plots import new_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 3.5))
+    fig = new_figure(path, figsize=(10, 3.5))
+    left, right = fig.subplots(1, 2)
     for name, r in results.items():
         ok = r.batch.completed & ~r.batch["diverged"]
         left.hist(r.batch["rms_e"][ok], bins=40, alpha=0.6, label=name)
@@ -137,7 +128,6 @@ def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     fig.suptitle(f"Monte Carlo, N = {first.n}, seed {first.seed}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
