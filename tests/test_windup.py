@@ -21,9 +21,11 @@ TAU_MAX = 700.0
 
 
 def unlimited(scenario: Scenario) -> Scenario:
-    """The scenario without actuator.tau_max."""
+    """The scenario without actuator.tau_max (and a divergence threshold above the ~1e6 N m a
+    stiff motor law asks for at a step, so that the unlimited run is a run, not a divergence)."""
     raw = scenario.to_toml_dict()
     raw.get("actuator", {}).pop("tau_max", None)
+    raw.setdefault("sim", {})["max_abs"] = 1e9
     return Scenario(validate(raw), scenario.path)
 
 
@@ -76,7 +78,7 @@ def test_limit_never_reached_leaves_the_step_unchanged(path):
     step = flexjoint.load_scenario(path).with_values({"reference.q_d": 1.0})
     free = flexjoint.simulate(unlimited(step))
     peak = float(np.max(np.abs(free["tau_m"])))
-    limited = flexjoint.simulate(step.with_values({"actuator.tau_max": 2.0 * peak}))
+    limited = flexjoint.simulate(step.with_values({"actuator.tau_max": 2.0 * peak, "sim.max_abs": 1e9}))
     assert limit_stats(limited)["time_at_limit"] == 0.0
     assert np.array_equal(limited["tau_m"], free["tau_m"])
     assert np.array_equal(limited["q"], free["q"])
