@@ -88,6 +88,37 @@ pub struct SimOutcome {
     pub divergence: Option<Divergence>,
 }
 
+/// Where a run stands between two calls of [`advance_with`]: the periods recorded so far, the
+/// plant state at the start of the next one, and the divergence that stopped it, if any. A run
+/// advanced in pieces gives the same results, bit for bit, as one advanced in one go: time is
+/// computed from the period index, and the controller, sensor and recorder keep their state
+/// between the calls. This lets a caller look up between pieces (Ctrl-C, progress).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunProgress {
+    /// Control periods recorded; the next period is this one.
+    pub periods: usize,
+    /// Plant state x(t_periods).
+    pub x: State,
+    pub divergence: Option<Divergence>,
+}
+
+impl RunProgress {
+    /// A run that has not started: period 0, x(0) = `config.x0`.
+    pub fn start(config: &SimConfig) -> Self {
+        RunProgress { periods: 0, x: config.x0, divergence: None }
+    }
+
+    /// True once the run has diverged or recorded all `config.steps` periods.
+    pub fn is_finished(&self, config: &SimConfig) -> bool {
+        self.divergence.is_some() || self.periods >= config.steps
+    }
+
+    /// How the run ended (or stands, if it is not finished).
+    pub fn outcome(&self) -> SimOutcome {
+        SimOutcome { steps: self.periods, divergence: self.divergence }
+    }
+}
+
 const STATE_NAMES: [&str; 4] = ["q", "dq", "th", "dth"];
 
 /// Runs the closed loop for `config.steps` periods (or until divergence), with an ideal sensor
@@ -113,19 +144,45 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
     friction: &F,
     recorder: &mut R,
 ) -> SimOutcome {
+    let mut progress = RunProgress::start(config);
+    advance_with(plant, controller, config, disturbances, sensor, friction, recorder, &mut progress, config.steps);
+    progress.outcome()
+}
+
+/// Runs the periods from `progress.periods` up to `until` (at most `config.steps`; sooner if
+/// the run diverges) and moves `progress` on. Called again with the same controller, sensor
+/// and recorder, it goes on where it stopped, with the results of one uninterrupted [`run_with`].
+#[allow(clippy::too_many_arguments)]
+pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
+    plant: &PlantParams,
+    controller: &mut Controller,
+    config: &SimConfig,
+    disturbances: &Disturbances,
+    sensor: &mut S,
+    friction: &F,
+    recorder: &mut R,
+    progress: &mut RunProgress,
+    until: usize,
+) {
+    if progress.divergence.is_some() {
+        return;
+    }
+    let until = until.min(config.steps);
     let disturbances = SharedSines::new(disturbances);
     let plant = plant.rates();
     // The common grid, one RK4 step per period, compiled as a loop of its own without the
     // substep loop: 75.6 -> 74.0 ns per period (`make bench`, metrics only).
     if config.substeps == 1 {
-        periods::<_, _, _, true>(&plant, controller, config, &disturbances, sensor, friction, recorder)
+        periods::<_, _, _, true>(&plant, controller, config, &disturbances, sensor, friction, recorder, progress, until);
     } else {
-        periods::<_, _, _, false>(&plant, controller, config, &disturbances, sensor, friction, recorder)
+        periods::<_, _, _, false>(&plant, controller, config, &disturbances, sensor, friction, recorder, progress, until);
     }
 }
 
-/// The loop of [`run_with`]; `ONE_SUBSTEP` when `config.substeps == 1`.
+/// The loop of [`advance_with`], periods `progress.periods..until`; `ONE_SUBSTEP` when
+/// `config.substeps == 1`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
     plant: &PlantRates,
     controller: &mut Controller,
@@ -134,14 +191,16 @@ fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
     sensor: &mut S,
     friction: &F,
     recorder: &mut R,
-) -> SimOutcome {
+    progress: &mut RunProgress,
+    until: usize,
+) {
     let substeps = if ONE_SUBSTEP { 1 } else { config.substeps };
     let h = config.ts / substeps as f64;
-    let mut x = config.x0;
+    let mut x = progress.x;
     // One exit from the loop (break, then return): with a return in each check the loop ran
     // 6 ns per period slower (`make bench`).
-    let mut outcome = SimOutcome { steps: config.steps, divergence: None };
-    for k in 0..config.steps {
+    let mut outcome = SimOutcome { steps: until, divergence: None };
+    for k in progress.periods..until {
         let t = k as f64 * config.ts;
         let out = controller.step(t, &sensor.measure(&x));
         if !(out.tau_m.abs() <= config.max_abs) {
@@ -168,7 +227,7 @@ fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
             break;
         }
     }
-    outcome
+    *progress = RunProgress { periods: outcome.steps, x, divergence: outcome.divergence };
 }
 
 /// The outcome of a run whose state left the bounds after `steps` periods: the first signal out.
@@ -198,11 +257,13 @@ mod tests {
         let rates = PlantParams::PAPER.rates();
         let mut general = TrajectoryLog::new(sim.steps, 1);
         let mut c = Controller::new(&controller).unwrap();
-        let general_outcome = periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general);
+        let mut general_progress = RunProgress::start(&sim);
+        periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general, &mut general_progress, sim.steps);
         let mut one = TrajectoryLog::new(sim.steps, 1);
         let mut c = Controller::new(&controller).unwrap();
-        let one_outcome = periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one);
-        assert_eq!(one_outcome, general_outcome);
+        let mut one_progress = RunProgress::start(&sim);
+        periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one, &mut one_progress, sim.steps);
+        assert_eq!(one_progress, general_progress);
         assert_eq!(one.len(), sim.steps);
         for column in 0..TrajectoryLog::NAMES.len() {
             let bits = |log: &TrajectoryLog| log.column(column).iter().map(|v| v.to_bits()).collect::<std::vec::Vec<_>>();
