@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from pathlib import Path
 
 from . import _core
+from .progress import is_callback, progress_bar
 from .result import SimulationResult
 from .scenario import MAX_LOG_SAMPLES, Scenario, ScenarioError, as_scenario
 
@@ -18,7 +20,7 @@ def _check_log_size(scenario: Scenario, log: bool) -> None:
             "or run with log=False")
 
 
-def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationResult:
+def simulate(scenario: Scenario | str | Path, log: bool = True, progress=None) -> SimulationResult:
     """Runs one scenario in the Rust core (GIL released), or with the plant backend ``sim.backend`` names.
 
     Parameters
@@ -26,11 +28,22 @@ def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationRes
     scenario : Scenario or path
     log : bool
         Keep the trajectory (every ``sim.decimate``-th period). Metrics are computed either way.
+    progress : bool or callable, optional
+        None: a progress bar (tqdm) once the run has taken a second, on a terminal (or in a
+        notebook) only; True: always; False: none; a callable ``progress(periods_done,
+        periods_total)`` is called after each chunk of the run (2^18 RK4 steps and periods,
+        10-50 ms) instead. Builtin plant only.
 
     Returns
     -------
     SimulationResult
         A diverged run returns normally with ``result.diverged`` set; call ``.check()`` to raise.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        On Ctrl-C, within a tenth of a second: the core runs in chunks with the GIL released and
+        looks for it between them.
     """
     scenario = as_scenario(scenario)
     _check_log_size(scenario, log)
@@ -38,11 +51,36 @@ def simulate(scenario: Scenario | str | Path, log: bool = True) -> SimulationRes
         from .backends import simulate_with_backend
 
         return simulate_with_backend(scenario, log)
-    try:
-        raw = _core.simulate(scenario.to_core(), log, scenario.get("sim.decimate"))
-    except ValueError as e:
-        raise ScenarioError(str(e)) from None
+    with _run_progress(progress, scenario) as report:
+        try:
+            raw = _core.simulate(scenario.to_core(), log, scenario.get("sim.decimate"), report)
+        except ValueError as e:
+            raise ScenarioError(str(e)) from None
     return SimulationResult(scenario, raw["columns"], raw["metrics"], raw["steps"], raw["divergence"])
+
+
+#: Work (RK4 steps, plus one per period) below which a run gets no progress bar unless asked
+#: for one: 10^7 take about half a second, and a bar appears only after a second anyway.
+LONG_RUN_WORK = 10**7
+
+
+@contextmanager
+def _run_progress(progress, scenario: Scenario):
+    """The function the core calls after each chunk of a run: the user's callback, a bar's
+    update, or None; the bar is closed however the run ends (Ctrl-C included)."""
+    if is_callback(progress):
+        yield progress
+        return
+    work = scenario.steps * (scenario.get("sim.substeps") + 1)
+    short = progress is None and work < LONG_RUN_WORK
+    bar = None if short else progress_bar(progress, scenario.steps, unit="period", desc="flexjoint simulate")
+    if bar is None:
+        yield None
+        return
+    try:
+        yield lambda done, total: bar.update(done - bar.n)
+    finally:
+        bar.close()
 
 
 class Controller:

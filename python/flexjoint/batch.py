@@ -21,6 +21,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from . import _core
+from .progress import is_callback, progress_bar
 from .result import METRIC_DOCS
 from .scenario import _PLANT_KEYS, _TERM_KEYS, LAW_KEYS, SCHEMA, Scenario, ScenarioError, as_scenario, validate
 
@@ -267,7 +268,7 @@ def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:
 
     worker = threading.Thread(target=work, name="flexjoint-batch", daemon=True)
     bar = _progress_bar(progress, total)
-    callback = callable(progress) and not isinstance(progress, bool)
+    callback = is_callback(progress)
     interrupted = False
     worker.start()
     try:
@@ -302,15 +303,9 @@ def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:
 
 
 def _progress_bar(progress, total: int):
-    """A tqdm bar that appears once a batch has run for a second (``progress=None``), always
-    (``True``) or never (``False`` or a callback)."""
-    if progress is False or callable(progress) and not isinstance(progress, bool):
-        return None
-    try:
-        from tqdm.auto import tqdm
-    except ImportError:
-        return None
-    return tqdm(total=total, unit="run", desc="flexjoint batch", delay=0.0 if progress else 1.0, leave=False)
+    """A tqdm bar for a batch, as ``flexjoint.progress`` decides (None: once the batch has run
+    for a second, on a terminal only; True: always; False or a callback: never)."""
+    return progress_bar(progress, total, unit="run", desc="flexjoint batch")
 
 
 def _trajectories(base, overrides, scenarios, indices, decimate) -> dict:
@@ -357,9 +352,10 @@ def simulate_batch(
     decimate : int, optional
         Keep every n-th period of those trajectories (default: the scenario's ``sim.decimate``).
     progress : bool or callable, optional
-        None: a progress bar (tqdm) once the batch has taken a second; True: always; False:
-        none; a callable ``progress(done, total)`` is called about every 50 ms instead (raising
-        KeyboardInterrupt in it stops the batch like Ctrl-C).
+        None: a progress bar (tqdm) once the batch has taken a second, on a terminal (or in a
+        notebook) only; True: always; False: none; a callable ``progress(done, total)`` is
+        called about every 50 ms instead (raising KeyboardInterrupt in it stops the batch like
+        Ctrl-C).
     client : dask.distributed.Client, optional
         Run on this Dask cluster, in chunks of ``chunk_size`` runs (default: four chunks per
         worker thread); rows are identical to a local run. See ``docs/cluster.md``.
@@ -456,7 +452,7 @@ def _run_on_client(client, job, inputs, scenarios, chunk_size, progress, threads
             a, b = futures[future]
             results[a] = future.result()
             done += b - a
-            if callable(progress) and not isinstance(progress, bool):
+            if is_callback(progress):
                 progress(done, n)
             if bar is not None:
                 bar.update(b - a)

@@ -1,36 +1,93 @@
 //! Thin PyO3 bindings of flexjoint-core: a validated scenario (a dict built by
 //! `flexjoint.scenario`) goes in, numpy arrays and plain dicts come out. The simulation runs
-//! with the GIL released; a Rust panic is caught and raised as `RuntimeError`, never a crash.
+//! with the GIL released, in chunks, so that Ctrl-C stops it; a Rust panic is caught and raised
+//! as `RuntimeError`, never a crash.
 
 mod batch;
 mod spec;
 
-use flexjoint_core::sim::TrajectoryLog;
-use flexjoint_core::{run, ControlOutput, Controller, Metrics, MetricsSummary};
+use flexjoint_core::batch::RunSpec;
+use flexjoint_core::friction::{Friction, MotorFriction, NoFriction};
+use flexjoint_core::sensor::{Ideal, Sense, Sensor, SensorParams};
+use flexjoint_core::sim::{advance_with, Recorder, RunProgress, SimOutcome, TrajectoryLog};
+use flexjoint_core::{ControlOutput, Controller, Metrics, MetricsSummary};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PySlice};
-use flexjoint_core::batch::RunSpec;
-use flexjoint_core::friction::{Friction, NoFriction};
-use flexjoint_core::sensor::{Ideal, Sensor, SensorParams};
-use flexjoint_core::sim::{run_with, Recorder, SimOutcome};
 use spec::{config_error, guarded, realism, spec};
 
+/// Work a single run does with the GIL released before it looks at Python again (for a pending
+/// Ctrl-C and to report progress), in units of one RK4 step; a period counts its substeps plus
+/// one for the controller and the log. A chunk of 2^18 units took 10-50 ms here (a fresh log's
+/// first touch of its pages included), so Ctrl-C stops a run well within a tenth of a second,
+/// and the look itself (microseconds) costs nothing measurable. A run of the paper's 10^5
+/// periods is one chunk.
+const WORK_PER_CHUNK: usize = 1 << 18;
+
+/// How a single run is cut: periods per chunk, and whom to tell after each.
+struct Chunks<'a, 'py> {
+    periods: usize,
+    progress: Option<&'a Bound<'py, PyAny>>,
+}
+
+impl Chunks<'_, '_> {
+    /// Chunks of about [`WORK_PER_CHUNK`] (one period at least), unless the caller fixed the
+    /// periods per chunk (`requested` > 0).
+    fn periods_for(requested: usize, substeps: usize) -> usize {
+        match requested {
+            0 => (WORK_PER_CHUNK / (substeps + 1)).max(1),
+            n => n,
+        }
+    }
+}
+
+/// Runs `spec` chunk by chunk with the GIL released. Between chunks it takes the GIL back,
+/// raises a pending Ctrl-C as `KeyboardInterrupt` and calls `progress(periods_done,
+/// periods_total)`; the chunks give the results of one uninterrupted run, bit for bit.
+fn run_in_chunks<S: Sense + Send, F: MotorFriction + Sync, R: Recorder + Send>(
+    py: Python,
+    spec: &RunSpec,
+    controller: &mut Controller,
+    sensor: &mut S,
+    friction: &F,
+    recorder: &mut R,
+    chunks: &Chunks,
+) -> PyResult<SimOutcome> {
+    let (plant, sim, d) = (&spec.plant, &spec.sim, &spec.disturbances);
+    let mut progress = RunProgress::start(sim);
+    while !progress.is_finished(sim) {
+        let until = progress.periods.saturating_add(chunks.periods);
+        py.allow_threads(|| advance_with(plant, controller, sim, d, sensor, friction, recorder, &mut progress, until));
+        py.check_signals()?;
+        if let Some(report) = chunks.progress {
+            report.call1((progress.periods, sim.steps))?;
+        }
+    }
+    Ok(progress.outcome())
+}
+
 /// One run with the scenario's sensor and friction; the ideal case takes the plain loop.
-fn run_realistic<R: Recorder>(
+fn run_realistic<R: Recorder + Send>(
+    py: Python,
     spec: &RunSpec,
     realism: &(SensorParams, Option<Friction>),
     controller: &mut Controller,
     recorder: &mut R,
+    chunks: &Chunks,
 ) -> PyResult<SimOutcome> {
     let (sensor, friction) = realism;
-    let (plant, sim, d) = (&spec.plant, &spec.sim, &spec.disturbances);
-    Ok(match (*sensor == SensorParams::IDEAL, friction) {
-        (true, None) => run(plant, controller, sim, d, recorder),
-        (true, Some(f)) => run_with(plant, controller, sim, d, &mut Ideal, f, recorder),
-        (false, None) => run_with(plant, controller, sim, d, &mut Sensor::new(*sensor).map_err(config_error)?, &NoFriction, recorder),
-        (false, Some(f)) => run_with(plant, controller, sim, d, &mut Sensor::new(*sensor).map_err(config_error)?, f, recorder),
-    })
+    match (*sensor == SensorParams::IDEAL, friction) {
+        (true, None) => run_in_chunks(py, spec, controller, &mut Ideal, &NoFriction, recorder, chunks),
+        (true, Some(f)) => run_in_chunks(py, spec, controller, &mut Ideal, f, recorder, chunks),
+        (false, None) => {
+            let mut sensor = Sensor::new(*sensor).map_err(config_error)?;
+            run_in_chunks(py, spec, controller, &mut sensor, &NoFriction, recorder, chunks)
+        }
+        (false, Some(f)) => {
+            let mut sensor = Sensor::new(*sensor).map_err(config_error)?;
+            run_in_chunks(py, spec, controller, &mut sensor, f, recorder, chunks)
+        }
+    }
 }
 
 fn output_dict<'py>(py: Python<'py>, o: &ControlOutput) -> PyResult<Bound<'py, PyDict>> {
@@ -54,23 +111,31 @@ pub(crate) fn metrics_dict<'py>(py: Python<'py>, m: &MetricsSummary) -> PyResult
 
 /// Runs one scenario. Returns a dict: `columns` (name -> numpy array, every `decimate`-th
 /// period; empty when `log` is false), `metrics`, `steps` and `divergence` (None or a dict with
-/// t, signal, value).
+/// t, signal, value). `progress(periods_done, periods_total)`, if given, is called after each
+/// chunk of the run; `chunk_periods` > 0 fixes the periods per chunk (tests), 0 sizes the
+/// chunks by their work. Ctrl-C raises `KeyboardInterrupt` within a chunk.
 #[pyfunction]
-#[pyo3(signature = (scenario, log = true, decimate = 1))]
-fn simulate<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>, log: bool, decimate: usize) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (scenario, log = true, decimate = 1, progress = None, chunk_periods = 0))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyDict>,
+    log: bool,
+    decimate: usize,
+    progress: Option<Bound<'py, PyAny>>,
+    chunk_periods: usize,
+) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let spec = spec(scenario)?;
         let realism = realism(scenario)?;
         let mut controller = Controller::new(&spec.controller).map_err(config_error)?;
         let rows = if log { spec.sim.steps } else { 0 };
         let mut recorder = (Metrics::new(spec.window_start, spec.sim.ts), TrajectoryLog::new(rows, decimate));
-        let outcome = py.allow_threads(|| {
-            if log {
-                run_realistic(&spec, &realism, &mut controller, &mut recorder)
-            } else {
-                run_realistic(&spec, &realism, &mut controller, &mut recorder.0)
-            }
-        })?;
+        let chunks = Chunks { periods: Chunks::periods_for(chunk_periods, spec.sim.substeps), progress: progress.as_ref() };
+        let outcome = if log {
+            run_realistic(py, &spec, &realism, &mut controller, &mut recorder, &chunks)
+        } else {
+            run_realistic(py, &spec, &realism, &mut controller, &mut recorder.0, &chunks)
+        }?;
         let result = PyDict::new(py);
         let columns = PyDict::new(py);
         if log {
@@ -152,6 +217,10 @@ impl CoreController {
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The numpy crate looks numpy's C API up on first use, by an import that runs Python code;
+    // a Ctrl-C pending at that moment (the first run's results being handed over) failed the
+    // import and the crate panicked. Looked up here, at import, it is never looked up again.
+    drop(Vec::<f64>::new().into_pyarray(m.py()));
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<CoreController>()?;
     m.add_class::<batch::BatchJob>()?;
