@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .envelope import envelope  # noqa: E402
 from .result import UNITS  # noqa: E402
 
 LABELS = {
@@ -40,7 +41,7 @@ def plot_result(result, panels, path=None):
     t = result["t"]
     for ax, names in zip(axes[:, 0], panels):
         for name in names:
-            ax.plot(t, result[name], label=name, lw=0.8)
+            ax.plot(*envelope(t, result[name]), label=name, lw=0.8)  # a long run as its envelope
         ax.set_ylabel(f"{', '.join(names)} [{UNITS[names[0]]}]", fontsize=8)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)

@@ -88,14 +88,13 @@ class SimulationResult:
         """Metrics at the full control rate (independent of decimation); see ``METRIC_DOCS``."""
         return dict(self._metrics)
 
-    def to_csv(self, path: str | Path) -> Path:
-        """Writes the log as CSV with a header row ``name [unit]``."""
-        path = Path(path)
-        names = list(self.columns)
-        header = ",".join(f"{n} [{UNITS[n]}]" for n in names)
-        data = np.column_stack([self.columns[n] for n in names]) if names else np.empty((0, 0))
-        np.savetxt(path, data, delimiter=",", header=header, comments="", fmt="%.10g")
-        return path
+    def to_csv(self, path: str | Path, progress=None) -> Path:
+        """Writes the log as CSV with a header row ``name [unit]``, a block of rows at a time
+        (no copy of the log) and whole or not at all; ``progress`` as in :mod:`flexjoint.progress`."""
+        from .csvfile import write_columns
+
+        header = ",".join(f"{n} [{UNITS[n]}]" for n in self.columns)
+        return write_columns(path, self.columns, header, progress)
 
     def plot(self, panels=("e", ("th_d", "th"), "tau_m", "sigma"), path: str | Path | None = None):
         """Signals against time, one panel per item of ``panels`` (a name, or a tuple of names
