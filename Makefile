@@ -5,8 +5,10 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 EXTRAS := test,mujoco,dask
 OUT    ?= results/paper
+WHEELS := target/wheels
+WHEEL_VENV := target/wheel-venv
 
-.PHONY: setup reproduce test test-rust test-python bench clean
+.PHONY: setup reproduce test test-rust test-python test-wheel bench clean
 
 setup:
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -16,7 +18,7 @@ setup:
 reproduce: setup
 	$(VENV)/bin/flexjoint reproduce --out $(OUT) --readme README.md
 
-test: setup test-rust test-python
+test: setup test-rust test-python test-wheel
 
 test-rust:
 	cargo test -p flexjoint-core --release
@@ -24,6 +26,15 @@ test-rust:
 
 test-python:
 	$(PY) -m pytest -q
+
+# The package as a user gets it: the wheel, installed into a fresh virtual environment without
+# extras, checked from a folder outside the checkout (tests/check_wheel.py).
+test-wheel: setup
+	rm -rf $(WHEELS) $(WHEEL_VENV)
+	$(VENV)/bin/maturin build --release -q -o $(WHEELS)
+	$(PYTHON) -m venv $(WHEEL_VENV)
+	$(WHEEL_VENV)/bin/python -m pip install -q $(WHEELS)/flexjoint-*.whl
+	$(WHEEL_VENV)/bin/python tests/check_wheel.py
 
 bench: setup
 	$(PY) benches/run.py

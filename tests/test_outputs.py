@@ -1,9 +1,12 @@
 """What the package writes and draws: a CSV a block of rows at a time (the one-shot text, byte
 for byte, without a copy of the log), files that appear whole or not at all, long signals drawn
-as their envelope."""
+as their envelope; the shipped scenarios found through the package; the symbolic extra named."""
 
 from __future__ import annotations
 
+import builtins
+import importlib
+import sys
 import tracemalloc
 
 import numpy as np
@@ -13,8 +16,9 @@ import flexjoint
 from flexjoint.csvfile import write_columns
 from flexjoint.envelope import MAX_POINTS, envelope
 from flexjoint.files import staged, write_text
+from flexjoint.shipped import shipped_scenarios
 
-from conftest import PAPER
+from conftest import PAPER, ROOT
 
 
 def columns(rows: int) -> dict[str, np.ndarray]:
@@ -104,3 +108,23 @@ def test_a_long_run_is_plotted_with_at_most_max_points_per_line(tmp_path):
     figure = flexjoint.simulate(s).plot(path=tmp_path / "p.png")
     lines = [line for ax in figure.axes for line in ax.get_lines()]
     assert len(lines) == 5 and all(len(line.get_xdata()) <= MAX_POINTS + 2 for line in lines)
+
+
+def test_the_shipped_scenarios_are_found_through_the_package():
+    for group in ("paper", "robustness"):
+        shipped = sorted(p.name for p in shipped_scenarios(group).glob("*.toml"))
+        assert shipped and shipped == sorted(p.name for p in (ROOT / "scenarios" / group).glob("*.toml"))
+
+
+def test_symbolic_without_sympy_names_the_extra_to_install(monkeypatch):
+    real_import = builtins.__import__
+
+    def without_sympy(name, *args, **kwargs):
+        if name == "sympy" or name.startswith("sympy."):
+            raise ImportError("No module named 'sympy'")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", without_sympy)
+    monkeypatch.delitem(sys.modules, "flexjoint.symbolic", raising=False)
+    with pytest.raises(ImportError, match=r"pip install 'flexjoint\[symbolic\]'"):
+        importlib.import_module("flexjoint.symbolic")

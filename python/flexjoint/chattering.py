@@ -8,15 +8,14 @@ Parseval on its spectrum), and the RMS link error.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 
 from .api import simulate
 from .claims import chattering_band, window
 from .scenario import Scenario, load_scenario
+from .shipped import shipped_scenarios
 
-ROOT = Path(__file__).resolve().parents[2]
 #: Cut-off of the high-frequency torque energy [Hz]: far above the 0.8 Hz disturbances and the
 #: closed loop's bandwidth, far below the switching at 1/(2 Ts).
 CUTOFF_HZ = 50.0
@@ -87,4 +86,5 @@ def markdown(rows: list[dict]) -> str:
 
 def paper_bases() -> list[Scenario]:
     """The proposed controller with the matched disturbance alone, and with both."""
-    return [load_scenario(ROOT / "scenarios" / "paper" / f"{name}.toml") for name in ("proposed_matched", "proposed_both")]
+    paper = shipped_scenarios("paper")
+    return [load_scenario(paper / f"{name}.toml") for name in ("proposed_matched", "proposed_both")]

@@ -14,10 +14,10 @@ from . import claims, montecarlo, plots
 from .api import simulate
 from .result import METRIC_DOCS
 from .scenario import load_scenario
+from .shipped import shipped_scenarios
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = ROOT / "scenarios" / "paper"
-ROBUSTNESS = ROOT / "scenarios" / "robustness"
+SCENARIOS = shipped_scenarios("paper")
+ROBUSTNESS = shipped_scenarios("robustness")
 #: The robustness study: controller label -> scenario, N runs, seed.
 STUDY = {"proposed": "proposed_mismatch", "IDA-PBC": "idapbc_mismatch", "ISMC without DOB": "ismc_nodob_mismatch"}
 MC_RUNS, MC_SEED = 1000, 0

@@ -4,7 +4,8 @@ Every object here is one step of ``docs/theory.md``, section "IDA-PBC derivation
 its equation: the port-Hamiltonian data (eqs. 4-5, 19, 24-26), the matching equation (eq. 15,
 T-eq. 13), the control law it gives (eq. 17, T-eqs. 14-15), and the errata E3-E6 of the
 printed paper next to the corrected step. The test suite calls these functions; users can
-run the whole derivation with ``python -m flexjoint.symbolic``.
+run the whole derivation with ``python -m flexjoint.symbolic``. It needs sympy, an extra:
+``pip install 'flexjoint[symbolic]'``.
 
 All symbols are scalars (one link). The state is x = (q, q', th, th') (eq. 5); ``th_d`` is the
 motor reference, a constant for the derivation.
@@ -14,7 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import sympy as sp
+try:
+    import sympy as sp
+except ImportError:
+    raise ImportError("flexjoint.symbolic needs sympy, which flexjoint does not install by default: "
+                      "pip install 'flexjoint[symbolic]'") from None
 
 # --- symbols -------------------------------------------------------------------------------
 q, dq, th, dth, th_d = sp.symbols("q dq th dth th_d", real=True)
