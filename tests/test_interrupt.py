@@ -100,6 +100,49 @@ except KeyboardInterrupt:
     assert elapsed < BOUND_S
 
 
+def _command_in_child(wrapped: str, argv: list[str]) -> subprocess.Popen:
+    """``flexjoint ARGV`` in a child process; the function ``wrapped`` ("module:name") prints
+    "running" when it is called, so that the test knows the long work has started."""
+    module, name = wrapped.split(":")
+    return _child(f"""
+import sys
+import {module} as m
+original = m.{name}
+def announced(*args, **kwargs):
+    print("running")
+    return original(*args, **kwargs)
+m.{name} = announced
+from flexjoint.cli import main
+sys.exit(main({argv!r}))
+""")
+
+
+def test_ctrl_c_during_flexjoint_simulate_exits_130_and_writes_nothing(tmp_path, write_toml):
+    scenario = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values(LONG)
+    import tomli_w
+
+    path = write_toml(tomli_w.dumps(scenario.to_toml_dict()))
+    out = tmp_path / "out"
+    child = _command_in_child("flexjoint.commands.simulate:simulate", ["simulate", str(path), "--out", str(out)])
+    elapsed, _, err = _interrupt_when_running(child)
+    assert child.returncode == 130
+    assert err == "flexjoint simulate: interrupted\n"
+    assert not out.exists()
+    assert elapsed < BOUND_S
+
+
+def test_ctrl_c_during_flexjoint_montecarlo_exits_130_and_writes_nothing(tmp_path):
+    out = tmp_path / "mc"
+    child = _command_in_child("flexjoint.montecarlo:simulate_batch", [
+        "montecarlo", str(ROOT / "scenarios/robustness/proposed_mismatch.toml"), "--n", "20000", "--out", str(out)])
+    elapsed, _, err = _interrupt_when_running(child)
+    assert child.returncode == 130
+    assert err.startswith("flexjoint montecarlo: interrupted after ") and err.endswith(" runs; nothing written\n"), err
+    assert "Traceback" not in err
+    assert not out.exists()
+    assert elapsed < BOUND_S
+
+
 class _Terminal(io.StringIO):
     """A stderr that says it is a terminal."""
 
@@ -120,3 +163,33 @@ def test_progress_bars_are_drawn_only_on_a_terminal(monkeypatch, terminal):
         assert "flexjoint simulate" in text and "flexjoint batch" in text
     else:
         assert text == ""
+
+
+def test_an_interrupted_robustness_study_is_not_taken_for_a_whole_one(monkeypatch):
+    from flexjoint import reproduce
+
+    real = reproduce.montecarlo.montecarlo
+
+    def stop(done, total):
+        raise KeyboardInterrupt  # as Ctrl-C: the batch keeps the runs it finished
+
+    monkeypatch.setattr(reproduce.montecarlo, "montecarlo", lambda s, n, seed, progress=None: real(s, n, seed, stop))
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.robustness_study(n=50)
+
+
+def test_reproduce_interrupted_in_its_runs_writes_nothing(monkeypatch, tmp_path):
+    from flexjoint import reproduce
+
+    calls = []
+
+    def interrupted_on_the_third_run(scenario):
+        calls.append(scenario.name)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return flexjoint.simulate(scenario.with_values({"sim.T": 0.1}))
+
+    monkeypatch.setattr(reproduce, "simulate", interrupted_on_the_third_run)
+    with pytest.raises(KeyboardInterrupt):
+        reproduce.reproduce(tmp_path / "paper", progress=lambda line: None, mc_runs=0)
+    assert not (tmp_path / "paper").exists()

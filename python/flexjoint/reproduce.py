@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from pathlib import Path
 
 from . import claims, montecarlo, plots
 from .api import simulate
-from .result import METRIC_DOCS
+from .files import staged
+from .result import METRIC_DOCS, SimulationDiverged
 from .scenario import load_scenario
 from .shipped import shipped_scenarios
 
@@ -40,10 +40,17 @@ def run_all(scenario_dir: Path = SCENARIOS, law: str = "paper", progress=None) -
 
 
 def robustness_study(n: int = MC_RUNS, seed: int = MC_SEED, progress=None) -> dict:
-    """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each)."""
-    return {label: montecarlo.montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
-                                         progress=progress)
-            for label, name in STUDY.items()}
+    """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each).
+
+    Raises KeyboardInterrupt if Ctrl-C stopped a study (whose batch keeps the runs it finished):
+    a study of fewer runs than asked for must not pass for the whole one.
+    """
+    study = {}
+    for label, name in STUDY.items():
+        study[label] = montecarlo.montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed, progress=progress)
+        if study[label].batch.interrupted:
+            raise KeyboardInterrupt
+    return study
 
 
 def robustness_block(study: dict) -> str:
@@ -144,39 +151,55 @@ def update_readme(readme: Path, block: str, begin: str = README_BEGIN, end: str 
     readme.write_text(head + block + tail)
 
 
+def missing_readme_markers(readme: Path, robustness: bool) -> list[str]:
+    """The markers :func:`reproduce` will need in ``readme`` and does not find there (the
+    robustness pair only with the Monte Carlo study), to check before the runs."""
+    text = readme.read_text(encoding="utf-8")
+    needed = (README_BEGIN, README_END) + ((ROBUST_BEGIN, ROBUST_END) if robustness else ())
+    return [m for m in needed if m not in text]
+
+
 def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: int = MC_RUNS) -> dict:
-    """Runs everything and writes figures, metrics.json and REPORT.md into ``out``.
+    """Runs everything, then writes figures, metrics.json and REPORT.md into ``out``.
 
     With ``readme``, also refreshes its verdict and robustness tables and copies the figures to
     docs/figures. ``mc_runs = 0`` skips the Monte Carlo study. Returns the verdicts by law.
+    Nothing is written until every run is done, and the files of ``out`` appear together
+    (:func:`flexjoint.files.staged`): Ctrl-C leaves the previous results as they were.
     """
-    out.mkdir(parents=True, exist_ok=True)
     all_runs = {law: run_all(law=law, progress=progress) for law in LAWS}
-    diverged = [f"{law}/{n}" for law, runs in all_runs.items() for n, r in runs.items() if r.diverged]
+    diverged = [f"{law}/{n}: {r.message()}" for law, runs in all_runs.items() for n, r in runs.items() if r.diverged]
     if diverged:
-        raise RuntimeError(f"diverged runs: {', '.join(diverged)}")
+        raise SimulationDiverged(f"diverged runs: {'; '.join(diverged)}")
     verdicts = {law: claims.evaluate(runs) for law, runs in all_runs.items()}
-    figures = plots.paper_figures(all_runs["paper"], out)
-    metrics = {
-        "runs": {law: {n: r.metrics() for n, r in runs.items()} for law, runs in all_runs.items()},
-        "claims": {law: [v.__dict__ for v in vs] for law, vs in verdicts.items()},
-    }
     study = None
     if mc_runs:
         progress(f"Monte Carlo: {mc_runs} runs for each of {', '.join(STUDY)}")
-        study = robustness_study(mc_runs, progress=None if sys.stderr.isatty() else False)
-        montecarlo.histogram(study, out / "robustness.png")
-        metrics["robustness"] = {label: r.summary() for label, r in study.items()}
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
-    (out / "REPORT.md").write_text(report(all_runs, verdicts, figures, study))
-    if readme is not None:
-        figure_dir = readme.parent / "docs" / "figures"
-        figure_dir.mkdir(parents=True, exist_ok=True)
-        for path in figures:
-            shutil.copy(path, figure_dir / path.name)
-        update_readme(readme, readme_block(verdicts, "docs/figures"))
+        study = robustness_study(mc_runs)
+    with staged(out) as stage:
+        figures = [out / p.name for p in plots.paper_figures(all_runs["paper"], stage)]
+        metrics = {
+            "runs": {law: {n: r.metrics() for n, r in runs.items()} for law, runs in all_runs.items()},
+            "claims": {law: [v.__dict__ for v in vs] for law, vs in verdicts.items()},
+        }
         if study:
-            shutil.copy(out / "robustness.png", figure_dir / "robustness.png")
-            update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)
+            montecarlo.histogram(study, stage / "robustness.png")
+            metrics["robustness"] = {label: r.summary() for label, r in study.items()}
+        (stage / "metrics.json").write_text(json.dumps(metrics, indent=2, default=float) + "\n")
+        (stage / "REPORT.md").write_text(report(all_runs, verdicts, figures, study))
+    if readme is not None:
+        _refresh_readme(readme, out, figures, verdicts, study)
     progress(f"wrote {', '.join(p.name for p in figures)}, metrics.json, REPORT.md to {out}")
     return verdicts
+
+
+def _refresh_readme(readme: Path, out: Path, figures: list[Path], verdicts: dict, study: dict | None) -> None:
+    """The README's tables from this reproduction, and its figures in docs/figures beside it."""
+    figure_dir = readme.parent / "docs" / "figures"
+    figure_dir.mkdir(parents=True, exist_ok=True)
+    for path in figures:
+        shutil.copy(path, figure_dir / path.name)
+    update_readme(readme, readme_block(verdicts, "docs/figures"))
+    if study:
+        shutil.copy(out / "robustness.png", figure_dir / "robustness.png")
+        update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)

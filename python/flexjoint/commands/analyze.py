@@ -15,12 +15,14 @@ import numpy as np
 
 from ..analysis import analyze, bode_plots
 from ..api import simulate
-from ..scenario import as_scenario
+from ..files import staged
+from ._inputs import add_set_argument, assignments, check_out_folder, scenario_argument
 
 
 def add_arguments(parser):
     parser.add_argument("scenario", help="scenario TOML file")
     parser.add_argument("--out", default=None, help="folder for the Bode plot PNG (default: results/<scenario name>)")
+    add_set_argument(parser)
     parser.add_argument("--simulate", action="store_true",
                         help="also run the nonlinear simulation with the ISMC off and compare the steady-state "
                              "error amplitude with the linear prediction")
@@ -37,13 +39,14 @@ def steady_amplitude(result, omega: float, t_from: float) -> float:
 
 
 def run(args) -> int:
-    scenario = as_scenario(args.scenario)
+    scenario = scenario_argument(args.scenario, assignments(args.assignments))
+    out = check_out_folder(args.out or Path("results") / scenario.name)
     a = analyze(scenario)
     for line in a.lines():
         print(line)
-    out = Path(args.out or Path("results") / scenario.name)
-    out.mkdir(parents=True, exist_ok=True)
-    png = bode_plots(a, out / f"{scenario.name}_bode.png")
+    png = out / f"{scenario.name}_bode.png"
+    with staged(out) as stage:
+        bode_plots(a, stage / png.name)
     print(f"wrote {png}")
     if not (a.stable and a.discrete_stable):
         print(f"{scenario.name}: the linearised closed loop is UNSTABLE; nothing simulated")

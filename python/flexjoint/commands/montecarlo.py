@@ -8,32 +8,42 @@ that `flexjoint simulate` replays exactly.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
+from ..files import staged
 from ..montecarlo import histogram, montecarlo, summary_markdown, write_worst
-from ..scenario import load_scenario
+from ._inputs import (add_set_argument, assignments, check_out_folder, non_negative_int, positive_int,
+                      scenario_argument)
 
 
 def add_arguments(parser):
     parser.add_argument("scenario", help="scenario TOML with a [montecarlo] table")
-    parser.add_argument("--n", type=int, default=1000, help="number of runs (default 1000)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    parser.add_argument("--n", type=positive_int, default=1000, help="number of runs (default 1000)")
+    parser.add_argument("--seed", type=non_negative_int, default=0, help="seed of the draws (default 0)")
     parser.add_argument("--out", default=None, help="output folder (default: results/montecarlo/<scenario name>)")
+    add_set_argument(parser)
 
 
 def run(args) -> int:
-    scenario = load_scenario(args.scenario)
+    from ..cli import EXIT_INTERRUPTED
+
+    scenario = scenario_argument(args.scenario, assignments(args.assignments))
+    out = check_out_folder(args.out or Path("results") / "montecarlo" / scenario.name)
     result = montecarlo(scenario, args.n, args.seed)
-    out = Path(args.out or Path("results") / "montecarlo" / scenario.name)
-    out.mkdir(parents=True, exist_ok=True)
+    if result.batch.interrupted:
+        print(f"flexjoint montecarlo: interrupted after {result.batch.n_completed} of {args.n} runs; nothing written",
+              file=sys.stderr)
+        return EXIT_INTERRUPTED
     summary = result.summary()
-    worst = write_worst(result, out / "worst")
-    summary["worst_runs"] = [{"run": i, "rms_e": float(result.batch["rms_e"][i]),
-                              "diverged": bool(result.batch["diverged"][i]), "scenario": str(p)}
-                             for i, p in zip(result.worst(), worst)]
-    summary["seed"] = args.seed
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    histogram({scenario.name: result}, out / "histogram.png")
+    with staged(out) as stage:
+        worst = [out / p.relative_to(stage) for p in write_worst(result, stage / "worst")]
+        summary["worst_runs"] = [{"run": i, "rms_e": float(result.batch["rms_e"][i]),
+                                  "diverged": bool(result.batch["diverged"][i]), "scenario": str(p)}
+                                 for i, p in zip(result.worst(), worst)]
+        summary["seed"] = args.seed
+        (stage / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        histogram({scenario.name: result}, stage / "histogram.png")
     print(summary_markdown({scenario.name: result}))
     print("\nworst runs (replay with `flexjoint simulate FILE`):")
     for row in summary["worst_runs"]:
