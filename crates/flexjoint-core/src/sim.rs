@@ -167,20 +167,27 @@ pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
     if progress.divergence.is_some() {
         return;
     }
-    let until = until.min(config.steps);
+    // The loop runs to the `steps` of a copy of the config that ends at `until`, and hands its
+    // progress back by value. Against the loop over a whole run before it could stop (callgrind,
+    // the bench's loops): 516 instructions per period instead of 515 with metrics only, 562
+    // instead of 559 with the log (register moves and a reload of the bound), the same speed in
+    // interleaved runs. `until` as one more argument with the progress written through a
+    // pointer made 518 and 562; inlining this function into its callers 505 and 553, but the
+    // loop then ran 2 % slower.
+    let piece = SimConfig { steps: until.min(config.steps), ..*config };
     let disturbances = SharedSines::new(disturbances);
     let plant = plant.rates();
     // The common grid, one RK4 step per period, compiled as a loop of its own without the
     // substep loop: 75.6 -> 74.0 ns per period (`make bench`, metrics only).
-    if config.substeps == 1 {
-        periods::<_, _, _, true>(&plant, controller, config, &disturbances, sensor, friction, recorder, progress, until);
+    *progress = if config.substeps == 1 {
+        periods::<_, _, _, true>(&plant, controller, &piece, &disturbances, sensor, friction, recorder, *progress)
     } else {
-        periods::<_, _, _, false>(&plant, controller, config, &disturbances, sensor, friction, recorder, progress, until);
-    }
+        periods::<_, _, _, false>(&plant, controller, &piece, &disturbances, sensor, friction, recorder, *progress)
+    };
 }
 
-/// The loop of [`advance_with`], periods `progress.periods..until`; `ONE_SUBSTEP` when
-/// `config.substeps == 1`.
+/// The loop of [`advance_with`], periods `from.periods..config.steps`; `ONE_SUBSTEP` when
+/// `config.substeps == 1`. Returns where the run stands after them.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
@@ -191,16 +198,15 @@ fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
     sensor: &mut S,
     friction: &F,
     recorder: &mut R,
-    progress: &mut RunProgress,
-    until: usize,
-) {
+    from: RunProgress,
+) -> RunProgress {
     let substeps = if ONE_SUBSTEP { 1 } else { config.substeps };
     let h = config.ts / substeps as f64;
-    let mut x = progress.x;
+    let mut x = from.x;
     // One exit from the loop (break, then return): with a return in each check the loop ran
     // 6 ns per period slower (`make bench`).
-    let mut outcome = SimOutcome { steps: until, divergence: None };
-    for k in progress.periods..until {
+    let mut outcome = SimOutcome { steps: config.steps, divergence: None };
+    for k in from.periods..config.steps {
         let t = k as f64 * config.ts;
         let out = controller.step(t, &sensor.measure(&x));
         if !(out.tau_m.abs() <= config.max_abs) {
@@ -227,7 +233,7 @@ fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
             break;
         }
     }
-    *progress = RunProgress { periods: outcome.steps, x, divergence: outcome.divergence };
+    RunProgress { periods: outcome.steps, x, divergence: outcome.divergence }
 }
 
 /// The outcome of a run whose state left the bounds after `steps` periods: the first signal out.
@@ -257,12 +263,10 @@ mod tests {
         let rates = PlantParams::PAPER.rates();
         let mut general = TrajectoryLog::new(sim.steps, 1);
         let mut c = Controller::new(&controller).unwrap();
-        let mut general_progress = RunProgress::start(&sim);
-        periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general, &mut general_progress, sim.steps);
+        let general_progress = periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general, RunProgress::start(&sim));
         let mut one = TrajectoryLog::new(sim.steps, 1);
         let mut c = Controller::new(&controller).unwrap();
-        let mut one_progress = RunProgress::start(&sim);
-        periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one, &mut one_progress, sim.steps);
+        let one_progress = periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one, RunProgress::start(&sim));
         assert_eq!(one_progress, general_progress);
         assert_eq!(one.len(), sim.steps);
         for column in 0..TrajectoryLog::NAMES.len() {
