@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from ..cli import EXIT_INTERRUPTED
 from ..files import staged
 from ..montecarlo import histogram, montecarlo, summary_markdown, write_worst
 from ._inputs import (add_set_argument, assignments, check_out_folder, non_negative_int, positive_int,
@@ -26,8 +27,6 @@ def add_arguments(parser):
 
 
 def run(args) -> int:
-    from ..cli import EXIT_INTERRUPTED
-
     scenario = scenario_argument(args.scenario, assignments(args.assignments))
     out = check_out_folder(args.out or Path("results") / "montecarlo" / scenario.name)
     result = montecarlo(scenario, args.n, args.seed)
