@@ -36,7 +36,7 @@ def test_dumps_refuses_what_it_cannot_write_strictly():
 
 def test_simulate_writes_null_for_metrics_of_a_run_that_diverged_before_its_window(tmp_path, write_toml, capsys):
     late_window = {**UNSTABLE, "sim": {**UNSTABLE["sim"], "metrics_from": 4.0}}  # diverges at t = 3.19 s
-    assert main(["simulate", str(write_toml(tomli_w.dumps(late_window))), "--out", str(tmp_path)]) == 2
+    assert main(["simulate", str(write_toml(tomli_w.dumps(late_window))), "--out", str(tmp_path)]) == 3  # exit status of a diverged run
     metrics = strict_loads((tmp_path / "metrics.json").read_text())
     assert metrics["rms_e"] is None and metrics["window"] == 0.0 and metrics["peak_tau_m"] > 0
 

@@ -30,6 +30,10 @@ from .montecarlo import montecarlo
 from .scenario import Scenario
 
 
+class TuningFailed(RuntimeError):
+    """No candidate of the search passed the verification."""
+
+
 #: A candidate passes the nonlinear corners if its worst RMS e is at most this times its worst
 #: predicted amplitude (an amplitude is sqrt 2 times the RMS of its sine).
 NONLINEAR_FACTOR = 10.0
@@ -133,7 +137,7 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
             chosen = (candidate, tuned, grid, nonlinear)
             break
     if chosen is None:
-        raise RuntimeError("tune: no candidate met the constraints on the grid and stayed bounded at every corner; "
+        raise TuningFailed("no candidate met the constraints on the grid and stayed bounded at every corner; "
                            "widen the free gains or relax --disk-margin/--decay")
     candidate, tuned, grid, nonlinear = chosen
     tuned = tuned.with_values({"name": f"{scenario.name}_tuned",

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .envelope import envelope
 from .result import UNITS
 
 LABELS = {
@@ -55,7 +56,7 @@ def plot_result(result, panels, path=None):
     t = result["t"]
     for ax, names in zip(axes[:, 0], panels):
         for name in names:
-            ax.plot(t, result[name], label=name, lw=0.8)
+            ax.plot(*envelope(t, result[name]), label=name, lw=0.8)  # a long run as its envelope
         ax.set_ylabel(f"{', '.join(names)} [{UNITS[names[0]]}]", fontsize=8)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)

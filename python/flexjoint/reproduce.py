@@ -8,20 +8,20 @@ from __future__ import annotations
 
 import json
 import shutil
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import claims, plots, strictjson
 from .montecarlo import histogram, montecarlo, summary_markdown
 from .api import simulate
-from .result import METRIC_DOCS
+from .files import staged
+from .result import METRIC_DOCS, SimulationDiverged
 from .scenario import load_scenario
+from .shipped import shipped_scenarios
 
-ROOT = Path(__file__).resolve().parents[2]
-SCENARIOS = ROOT / "scenarios" / "paper"
-TUNED = ROOT / "scenarios" / "tuned"
-ROBUSTNESS = ROOT / "scenarios" / "robustness"
+SCENARIOS = shipped_scenarios("paper")
+TUNED = shipped_scenarios("tuned")
+ROBUSTNESS = shipped_scenarios("robustness")
 #: The robustness study: controller label -> scenario, N runs, seed.
 STUDY = {"proposed": "proposed_mismatch", "IDA-PBC": "idapbc_mismatch", "ISMC without DOB": "ismc_nodob_mismatch"}
 MC_RUNS, MC_SEED = 1000, 0
@@ -62,10 +62,17 @@ def limit_stats(result) -> dict:
 
 
 def robustness_study(n: int = MC_RUNS, seed: int = MC_SEED, progress=None) -> dict:
-    """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each)."""
-    return {label: montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed,
-                                         progress=progress)
-            for label, name in STUDY.items()}
+    """The Monte Carlo study of every controller of :data:`STUDY` (same draws for each).
+
+    Raises KeyboardInterrupt if Ctrl-C stopped a study (whose batch keeps the runs it finished):
+    a study of fewer runs than asked for must not pass for the whole one.
+    """
+    study = {}
+    for label, name in STUDY.items():
+        study[label] = montecarlo(load_scenario(ROBUSTNESS / f"{name}.toml"), n, seed, progress=progress)
+        if study[label].batch.interrupted:
+            raise KeyboardInterrupt
+    return study
 
 
 def robustness_block(study: dict) -> str:
@@ -311,53 +318,73 @@ def update_readme(readme: Path, block: str, begin: str = README_BEGIN, end: str 
     readme.write_text(head + block + tail)
 
 
+def missing_readme_markers(readme: Path, robustness: bool) -> list[str]:
+    """The markers :func:`reproduce` will need in ``readme`` and does not find there (the
+    robustness pair only with the Monte Carlo study), to check before the runs."""
+    text = readme.read_text(encoding="utf-8")
+    needed = (README_BEGIN, README_END) + ((ROBUST_BEGIN, ROBUST_END) if robustness else ())
+    return [m for m in needed if m not in text]
+
+
 def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: int = MC_RUNS) -> dict:
-    """Runs everything and writes figures, metrics.json and REPORT.md into ``out``, the tuned
+    """Runs everything, then writes figures, metrics.json and REPORT.md into ``out``, the tuned
     presets' figures into ``out/tuned``.
 
     With ``readme``, also refreshes its verdict and robustness tables and copies the figures to
     docs/figures (the tuned ones to docs/figures/tuned). ``mc_runs = 0`` skips the Monte Carlo
     study. Returns the verdicts by column of :data:`COLUMNS` (each law, then "tuned").
+    Nothing is written until every run is done, and the files of ``out`` appear together
+    (:func:`flexjoint.files.staged`): Ctrl-C leaves the previous results as they were.
     """
-    out.mkdir(parents=True, exist_ok=True)
     all_runs = {law: run_all(law=law, progress=progress) for law in LAWS}
     tuned = run_tuned(progress=progress)
-    diverged = [f"{law}/{n}" for law, runs in {**all_runs, "tuned": tuned.runs}.items()
+    diverged = [f"{law}/{n}: {r.message()}" for law, runs in {**all_runs, "tuned": tuned.runs}.items()
                 for n, r in runs.items() if r.diverged]
     if diverged:
-        raise RuntimeError(f"diverged runs: {', '.join(diverged)}")
+        raise SimulationDiverged(f"diverged runs: {'; '.join(diverged)}")
     verdicts = {law: claims.evaluate(runs) for law, runs in all_runs.items()}
-    figures = plots.paper_figures(all_runs["paper"], out)
-    (out / TUNED.name).mkdir(exist_ok=True)
-    tuned.figures = plots.paper_figures(tuned.runs, out / TUNED.name, note=f"tuned gains (scenarios/{TUNED.name})")
-    metrics = {
-        "runs": {law: {n: r.metrics() for n, r in runs.items()} for law, runs in all_runs.items()},
-        "claims": {law: [v.__dict__ for v in vs] for law, vs in verdicts.items()},
-        "tuned": {
-            "runs": {n: {**r.metrics(), **limit_stats(r)} for n, r in tuned.runs.items()},
-            "claims": [v.__dict__ for v in tuned.verdicts],
-            **({"certificate": tuned.certificate} if tuned.certificate is not None else {}),
-        },
-    }
     study = None
     if mc_runs:
         progress(f"Monte Carlo: {mc_runs} runs for each of {', '.join(STUDY)}")
-        study = robustness_study(mc_runs, progress=None if sys.stderr.isatty() else False)
-        histogram(study, out / "robustness.png")
-        metrics["robustness"] = {label: r.summary() for label, r in study.items()}
-    strictjson.write(out / "metrics.json", metrics)
-    (out / "REPORT.md").write_text(report(all_runs, verdicts, figures, study, tuned))
-    if readme is not None:
-        figure_dir = readme.parent / "docs" / "figures"
-        (figure_dir / TUNED.name).mkdir(parents=True, exist_ok=True)
-        for path in figures:
-            shutil.copy(path, figure_dir / path.name)
-        for path in tuned.figures:
-            shutil.copy(path, figure_dir / TUNED.name / path.name)
-        update_readme(readme, readme_block(verdicts, "docs/figures", tuned))
+        study = robustness_study(mc_runs)
+    with staged(out) as stage:
+        figures = [out / p.name for p in plots.paper_figures(all_runs["paper"], stage)]
+        (stage / TUNED.name).mkdir()
+        note = f"tuned gains (scenarios/{TUNED.name})"
+        tuned.figures = [out / TUNED.name / p.name
+                         for p in plots.paper_figures(tuned.runs, stage / TUNED.name, note=note)]
+        metrics = {
+            "runs": {law: {n: r.metrics() for n, r in runs.items()} for law, runs in all_runs.items()},
+            "claims": {law: [v.__dict__ for v in vs] for law, vs in verdicts.items()},
+            "tuned": {
+                "runs": {n: {**r.metrics(), **limit_stats(r)} for n, r in tuned.runs.items()},
+                "claims": [v.__dict__ for v in tuned.verdicts],
+                **({"certificate": tuned.certificate} if tuned.certificate is not None else {}),
+            },
+        }
         if study:
-            shutil.copy(out / "robustness.png", figure_dir / "robustness.png")
-            update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)
+            histogram(study, stage / "robustness.png")
+            metrics["robustness"] = {label: r.summary() for label, r in study.items()}
+        strictjson.write(stage / "metrics.json", metrics)
+        (stage / "REPORT.md").write_text(report(all_runs, verdicts, figures, study, tuned))
+    if readme is not None:
+        _refresh_readme(readme, out, figures, verdicts, study, tuned)
     progress(f"wrote {', '.join(p.name for p in figures)}, metrics.json, REPORT.md to {out}, "
              f"the tuned figures to {out / TUNED.name}")
     return {**verdicts, "tuned": tuned.verdicts}
+
+
+def _refresh_readme(readme: Path, out: Path, figures: list[Path], verdicts: dict, study: dict | None,
+                    tuned: Tuned) -> None:
+    """The README's tables from this reproduction, and its figures in docs/figures beside it
+    (the tuned presets' in docs/figures/tuned)."""
+    figure_dir = readme.parent / "docs" / "figures"
+    (figure_dir / TUNED.name).mkdir(parents=True, exist_ok=True)
+    for path in figures:
+        shutil.copy(path, figure_dir / path.name)
+    for path in tuned.figures:
+        shutil.copy(path, figure_dir / TUNED.name / path.name)
+    update_readme(readme, readme_block(verdicts, "docs/figures", tuned))
+    if study:
+        shutil.copy(out / "robustness.png", figure_dir / "robustness.png")
+        update_readme(readme, robustness_block(study), ROBUST_BEGIN, ROBUST_END)

@@ -78,6 +78,17 @@ class Settings:
     candidates: int = 12
     frequencies: int = 120
 
+    def check(self) -> None:
+        """Refuses settings out of range, naming the setting."""
+        rules = {"box": (0 < self.box < 1, "numbers in (0, 1)"), "decay": (self.decay >= 0, "numbers >= 0"),
+                 "disk_margin": (0 <= self.disk_margin < 2, "numbers in [0, 2)"),
+                 "noise_share": (0 < self.noise_share <= 1, "numbers in (0, 1]"),
+                 "maxiter": (self.maxiter >= 1, "integers >= 1"), "popsize": (self.popsize >= 1, "integers >= 1"),
+                 "candidates": (self.candidates >= 1, "integers >= 1")}
+        for name, (ok, allowed) in rules.items():
+            if not ok:
+                raise ScenarioError(f"tune: {name} = {getattr(self, name)!r}: allowed values are {allowed}")
+
     def as_dict(self) -> dict:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
@@ -284,6 +295,7 @@ def search(scenario: Scenario, settings: Settings, progress=None) -> Search:
 
     ``progress(generation, maxiter, best_score)`` is called once per generation.
     """
+    settings.check()
     problem = Problem(scenario, settings)
     generation = [0]
 
