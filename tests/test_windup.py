@@ -95,9 +95,10 @@ def test_limit_never_reached_leaves_a_fast_smooth_reference_unchanged():
 # (b) a limit hit for a while and released leaves no lasting offset
 
 #: preset, tau_max [N m] low enough that a 1 rad step is clipped for a while, and the time at the
-#: limit that shows it is [s]. Below some limit (with the tuned gains of this writing about 500 N m
-#: for the proposed controller, 350 N m for IDA-PBC) the loop no longer comes off the limit at all.
-RELEASED = [("proposed_none", 540.0, 0.03), ("idapbc_none", 400.0, 0.1)]
+#: limit that shows it is [s]. Below some limit (with the tuned gains of this writing about 520 N m
+#: for the proposed controller, 650 N m for IDA-PBC; docs/tuning.md) a step no longer comes off the
+#: limit at all: the stiff loop falls into a limit cycle that the conditioning does not prevent.
+RELEASED = [("proposed_none", 540.0, 0.3), ("idapbc_none", 700.0, 0.1)]
 
 
 @pytest.mark.parametrize("name, tau_max, min_time", RELEASED, ids=[r[0] for r in RELEASED])

@@ -6,7 +6,8 @@ After the search (:mod:`flexjoint.tuning`), each of the best candidates is check
    the decay margin, the disk margins, the noise torque), and at the nominal plant with
    python-control's ``disk_margins`` for the certificate;
 2. in nonlinear simulation at every corner of the box, with the scenario's actuator limit and
-   sensor model, on the batch engine: bounded, and its worst RMS e;
+   sensor model, on the batch engine, and at the nominal plant with a step reference: bounded,
+   and a worst RMS e within :data:`NONLINEAR_FACTOR` of the predicted worst amplitude;
 
 the first candidate that passes both (best objective first) is kept, and a Monte Carlo study
 over the box (uniform draws of the five plant parameters) gives the statistics the certificate
@@ -61,13 +62,25 @@ def _corner_batch(scenario: Scenario, box: float):
     return rows, simulate_batch(scenario, overrides, progress=False)
 
 
+def _step_run(scenario: Scenario) -> dict:
+    """The nominal plant with the reference replaced by a step to its final value: under an actuator
+    limit, the hardest request for the conditioning (T-eq. 50), which a smooth reference avoids."""
+    from .analysis import reference_value
+    from .api import simulate
+
+    result = simulate(scenario.with_values({"reference.q_d": reference_value(scenario)}), log=False)
+    return {"diverged": result.diverged, "rms_e": result.metrics()["rms_e"]}
+
+
 def _nonlinear(scenario: Scenario, box: float) -> dict:
     rows, batch = _corner_batch(scenario, box)
     bounded = bool(np.all(batch.completed & ~batch["diverged"]))
     rms = batch["rms_e"]
-    return {"bounded": bounded, "worst_rms_e": float(np.nanmax(rms)) if bounded else math.inf,
+    step = _step_run(scenario)
+    worst = max(float(np.nanmax(rms)), step["rms_e"]) if bounded and not step["diverged"] else math.inf
+    return {"bounded": bounded and not step["diverged"], "worst_rms_e": worst,
             "worst_peak_tau_m": float(np.nanmax(batch["peak_tau_m"])),
-            "corners": [{"factors": r, "rms_e": float(e)} for r, e in zip(rows, rms)]}
+            "corners": [{"factors": r, "rms_e": float(e)} for r, e in zip(rows, rms)], "step": step}
 
 
 def _grid_passes(problem: tuning.Problem, values: dict) -> tuple[bool, list]:
@@ -152,11 +165,11 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
                       "worst_amplitude": candidate.worst_amplitude},
         "constraints": {"decay_per_s": settings.decay, "max_spectral_radius": math.exp(-settings.decay * problem.ts),
                         "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
-                        "design_noise_std": list(problem.noise), "tau_max": problem.tau_max},
+                        "design_sensor": dict(zip(("count_q", "std_dq", "count_th", "std_dth"), problem.noise)), "tau_max": problem.tau_max},
         "nominal": {"disk_margins": _nominal_margins(tuned, problem.frequencies)},
         "grid": [{"factors": f, "spectral_radius": c.radius, "amplitude": c.amplitude,
                   "disk_margin_tau_m": c.disk_margins["tau_m"], "disk_margin_th_d": c.disk_margins["th_d"],
-                  "noise_tau_m_std": c.noise_tau_m} for f, c in grid],
+                  "sensor_tau_m": c.noise_tau_m} for f, c in grid],
         "nonlinear": nonlinear,
         "montecarlo": _box_study(tuned, settings.box, mc_runs, settings.seed) if mc_runs else None,
         "search": {"optimiser": "scipy.optimize.differential_evolution", "seed": settings.seed,

@@ -10,8 +10,9 @@ of a box of plant parameters around the nominal ones (the controller keeps its n
 - constraints, at every corner: every pole decays at least at ``decay`` 1/s (spectral radius
   <= exp(-decay Ts)); a disk margin (skew 0, T-eq. 53) of at least ``disk_margin`` with the loop
   broken at the motor input tau_m and at the motor reference th_d; with an actuator limit, the
-  torque that the design sensor noise causes within one period (T-eq. 51) at most a fraction
-  ``noise_share`` of tau_max, at 3 standard deviations.
+  torque that the design sensor causes within one period (T-eq. 51) — one encoder count on each
+  angle plus 3 standard deviations of the velocity noise — at most a fraction ``noise_share`` of
+  tau_max.
 
 A violated constraint costs 1e3 plus its size, so every feasible candidate beats every infeasible
 one. The best candidates are then checked inside the box (a 3^5 grid), simulated nonlinearly at
@@ -47,10 +48,22 @@ RANGES = {
     "controller.dob.order": (1, 4),
 }
 NEGATIVE = {"controller.idapbc.Kp_prime", "controller.idapbc.Kd", "controller.idapbc.Kf"}
-#: Design sensor noise when the scenario's sensor is ideal: 2^16-count encoders on q and th
-#: (quantisation std 2 pi / 2^16 / sqrt 12) and 1e-2 rad/s on both velocities.
-DESIGN_NOISE = (2 * math.pi / 2**16 / math.sqrt(12), 1e-2, 2 * math.pi / 2**16 / math.sqrt(12), 1e-2)
+#: Design sensor when the scenario's is ideal: 2^16-count encoders on q and th, 1e-2 rad/s std of
+#: noise on both velocities. As (count q, std q', count th, std th') [rad, rad/s].
+DESIGN_SENSOR = (2 * math.pi / 2**16, 1e-2, 2 * math.pi / 2**16, 1e-2)
 INFEASIBLE = 1e3
+
+
+def design_sensor(scenario: Scenario) -> tuple:
+    """(count q, std q', count th, std th') of the scenario's sensor for T-eq. 51, or
+    :data:`DESIGN_SENSOR` if its sensor is ideal. An angle's error is its encoder count, or 3 std
+    of its noise where that is larger."""
+    noise = [scenario.get(f"sensor.noise_{k}") for k in ("q", "dq", "th", "dth")]
+    counts = scenario.get("sensor.counts_per_rev")
+    if not any(noise) and counts == 0:
+        return DESIGN_SENSOR
+    count = 2 * math.pi / counts if counts else 0.0
+    return (max(count, 3 * noise[0]), noise[1], max(count, 3 * noise[2]), noise[3])
 
 
 def default_free(scenario: Scenario) -> list[str]:
@@ -124,7 +137,7 @@ class LinearCheck:
         v = max(0.0, self.radius - math.exp(-settings.decay * ts)) / ts
         v += sum(max(0.0, settings.disk_margin - dm) for dm in self.disk_margins.values())
         if tau_max is not None:
-            v += max(0.0, 3 * self.noise_tau_m - settings.noise_share * tau_max) / tau_max
+            v += max(0.0, self.noise_tau_m - settings.noise_share * tau_max) / tau_max
         return v
 
 
@@ -153,6 +166,15 @@ def sines(scenario: Scenario) -> list[tuple[str, float, float]]:
     return out or [("tau_ext", 1.0, disturbance_frequencies(scenario)[0])]
 
 
+def sensor_torque(feedthrough: np.ndarray, sensor: tuple) -> float:
+    """T-eq. 51: the torque one period's sensor error can move, |c_q| Δ_q + |c_th| Δ_th (one count
+    on each angle: a quantiser's error is not white, and a stiff law turns one count into a torque
+    step) plus 3 sqrt((c_q' σ_q')^2 + (c_th' σ_th')^2) (white velocity noise)."""
+    c = np.abs(feedthrough)
+    count_q, std_dq, count_th, std_dth = sensor
+    return float(c[0] * count_q + c[2] * count_th + 3 * math.hypot(c[1] * std_dq, c[3] * std_dth))
+
+
 def linear_check(scenario: Scenario, noise: tuple, frequencies: np.ndarray) -> LinearCheck:
     """Spectral radius, predicted error amplitude, disk margins and noise torque (T-eqs. 51-53)."""
     ts = scenario.get("sim.Ts")
@@ -170,7 +192,7 @@ def linear_check(scenario: Scenario, noise: tuple, frequencies: np.ndarray) -> L
         r, o, _, _, n = _build(scenario, True, at)
         sel = n + 3
         margins[at] = disk_margin(-_response(r[:, :n], r[:, sel], o[at][:n], o[at][sel], z)) if radius < 1 else 0.0
-    noise_tau_m = float(np.linalg.norm(np.asarray(outs["tau_m"][:4]) * np.asarray(noise)))
+    noise_tau_m = sensor_torque(np.asarray(outs["tau_m"][:4]), noise)
     return LinearCheck(radius, amplitude if radius < 1 else math.inf, margins, noise_tau_m)
 
 
@@ -214,8 +236,7 @@ class Problem:
             raise ScenarioError(f"tune: {other[0]} is not a gain of law {law!r}")
         self.ts = scenario.get("sim.Ts")
         self.tau_max = scenario.get("actuator.tau_max")
-        sensor = [scenario.get(f"sensor.noise_{k}") for k in ("q", "dq", "th", "dth")]
-        self.noise = tuple(sensor) if any(sensor) else DESIGN_NOISE
+        self.noise = design_sensor(scenario)
         self.corners = corners(settings.box)
         self.frequencies = _frequency_grid(self.ts, settings.frequencies)
         self.evaluations = 0
