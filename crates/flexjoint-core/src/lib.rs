@@ -27,7 +27,9 @@ pub mod sim;
 #[cfg(feature = "std")]
 pub mod trajectory;
 
-pub use control::{Controller, ControllerConfig, ControlOutput, Measurement};
+pub use control::{
+    Controller, ControllerConfig, ControlOutput, FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput, Measurement,
+};
 pub use error::ConfigError;
 pub use metrics::{Metrics, MetricsSummary};
 pub use plant::{PlantParams, State};

@@ -7,10 +7,15 @@
 //! - "ISMC without DOB": link PD (+ gravity feed-forward), IDA-PBC, ISMC.
 //! Motor inertia reduction (eq. 2) is always the last stage, followed by the actuator limit
 //! where one is set.
+//!
+//! [`GuardedController`] (guard.rs) wraps the composite controller for the per-step API: bad
+//! measurements and times become a [`FaultStatus`] and a safe torque. The simulation loop calls
+//! [`Controller::step`] directly.
 
 pub mod conditioned_reference;
 pub mod dob;
 pub mod gravity_ff;
+pub mod guard;
 pub mod idapbc;
 pub mod inertia;
 pub mod ismc;
@@ -20,6 +25,7 @@ pub mod saturation;
 pub use conditioned_reference::ConditionedReference;
 pub use dob::{Dob, DobInput, DobParams};
 pub use gravity_ff::GravityFeedForward;
+pub use guard::{FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput};
 pub use idapbc::{IdaPbc, MotorLaw};
 pub use inertia::InertiaReduction;
 pub use ismc::{Ismc, IsmcParams, Switching};
