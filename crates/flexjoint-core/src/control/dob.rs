@@ -40,6 +40,14 @@ pub struct Dob {
     started: bool,
 }
 
+/// The part of a [`Dob`] its step changes (the designed filters left out).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct DobState {
+    q_state: FilterState,
+    q_gn_inv_state: FilterState,
+    started: bool,
+}
+
 impl Dob {
     /// Designs both filters for the nominal `model`, discretised by ZOH at `ts`.
     pub fn new(params: &DobParams, model: &PlantParams, ts: f64) -> Result<Self, ConfigError> {
@@ -78,6 +86,19 @@ impl Dob {
     /// Forgets the filter history; the next step starts both filters at rest at the measured q.
     pub fn reset(&mut self) {
         self.started = false;
+    }
+
+    /// What a step changes: the filter states and whether they have started.
+    #[inline(always)]
+    pub(crate) fn state(&self) -> DobState {
+        DobState { q_state: self.q_state, q_gn_inv_state: self.q_gn_inv_state, started: self.started }
+    }
+
+    /// Back to a [`Dob::state`] taken earlier.
+    pub(crate) fn restore(&mut self, state: &DobState) {
+        self.q_state = state.q_state;
+        self.q_gn_inv_state = state.q_gn_inv_state;
+        self.started = state.started;
     }
 
     /// One period: returns (th_d, dhat) for the link command `th_c` and measured `q`, `th`.

@@ -183,11 +183,13 @@ impl GuardedController {
         if !self.measurement_ok(x) {
             return self.fault(FaultStatus::BadMeasurement);
         }
-        // Stepped in place, rolled back from the copy on a bad signal: one copy per good step.
-        let before = self.inner;
+        // Stepped in place, rolled back on a bad signal to a copy of the block states taken
+        // before: the states only, not the whole controller (its designed filters and reference
+        // are most of its size, and copying them doubled the step's time; docs/deploy_faults.md).
+        let before = self.inner.states();
         let out = self.inner.step(t, x);
         if !finite_output(&out) {
-            self.inner = before;
+            self.inner.restore(&before);
             return self.fault(FaultStatus::BadSignal);
         }
         self.t_prev = Some(t);

@@ -106,6 +106,15 @@ pub struct ControlOutput {
     pub dhat: f64,
 }
 
+/// The block states of a [`Controller`], without the parameters (about 200 bytes of the
+/// controller's 1920): what one step changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BlockStates {
+    dob: Option<dob::DobState>,
+    ismc: Option<Ismc>,
+    conditioned: ConditionedReference,
+}
+
 /// The composite controller: the blocks a [`ControllerConfig`] selects, with their states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
@@ -162,6 +171,22 @@ impl Controller {
             ismc.reset();
         }
         self.conditioned.reset();
+    }
+
+    /// What [`Controller::step`] changes (the block states, not their parameters): a small
+    /// copy that [`Controller::restore`] returns to, for a step to be undone.
+    #[inline(always)]
+    pub(crate) fn states(&self) -> BlockStates {
+        BlockStates { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
+    }
+
+    /// Back to the block states of [`Controller::states`].
+    pub(crate) fn restore(&mut self, states: &BlockStates) {
+        if let (Some(dob), Some(state)) = (&mut self.dob, &states.dob) {
+            dob.restore(state);
+        }
+        self.ismc = states.ismc;
+        self.conditioned = states.conditioned;
     }
 
     /// The DOB block, if this composition has one.
