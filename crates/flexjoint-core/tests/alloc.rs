@@ -11,7 +11,7 @@ use flexjoint_core::control::{IsmcParams, Switching};
 use flexjoint_core::sensor::{Sensor, SensorParams};
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sim::{run_with, TrajectoryLog};
-use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, Metrics, PlantParams, SimConfig};
+use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, FaultPolicy, GuardParams, GuardedController, Metrics, PlantParams, SimConfig};
 
 struct Counting;
 
@@ -61,6 +61,26 @@ fn controller_step_does_not_allocate() {
         assert!(sum.is_finite());
         assert_eq!(n, 0, "{switching:?}: {n} allocations in 10,000 controller steps");
     }
+}
+
+#[test]
+fn guarded_steps_do_not_allocate_good_or_bad() {
+    let params = GuardParams { policy: FaultPolicy::Ramp, tau_max: Some(500.0), tau_rate_max: Some(1e6), ..GuardParams::DEFAULT };
+    let mut controller = GuardedController::new(&proposed(1e-4, Switching::Sign), &params).unwrap();
+    let mut sum = 0.0;
+    let n = allocations_in(|| {
+        for k in 0..10_000 {
+            let t = k as f64 * 1e-4;
+            let x = if k % 1000 == 999 { [f64::NAN; 4] } else { [0.9, 0.1, 1.0, -0.2] };
+            sum += controller.step(t, &x).out.tau_m;
+            if k % 1000 == 999 {
+                controller.step(t, &[-1e308, 0.0, 1e308, 0.0]);
+                controller.reset();
+            }
+        }
+    });
+    assert!(sum.is_finite());
+    assert_eq!(n, 0, "{n} allocations in 10,000 guarded steps");
 }
 
 #[test]
