@@ -8,7 +8,7 @@ OUT    ?= results/paper
 WHEELS := target/wheels
 WHEEL_VENV := target/wheel-venv
 
-.PHONY: setup reproduce test test-rust test-python test-wheel bench clean
+.PHONY: setup reproduce test test-rust test-python test-types test-wheel bench clean
 
 setup:
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,7 +18,7 @@ setup:
 reproduce: setup
 	$(VENV)/bin/flexjoint reproduce --out $(OUT) --readme README.md
 
-test: setup test-rust test-python test-wheel
+test: setup test-rust test-python test-types test-wheel
 
 test-rust:
 	cargo test -p flexjoint-core --release
@@ -26,6 +26,10 @@ test-rust:
 
 test-python:
 	$(PY) -m pytest -q
+
+# The type stubs of the compiled module (python/flexjoint/_core.pyi) against the module itself.
+test-types:
+	$(PY) -m mypy.stubtest flexjoint._core
 
 # The package as a user gets it: the wheel, installed into a fresh virtual environment without
 # extras, checked from a folder outside the checkout (tests/check_wheel.py).

@@ -126,7 +126,9 @@ def test_controller_reports_the_minimum_jerk_reference(amplitude, t0, duration):
     times = [0.0, t0 + 0.1 * duration, t0 + 0.25 * duration, t0 + 0.5 * duration, t0 + 0.8 * duration,
              t0 + duration, t0 + duration + 1.0]
     for t in times:
+        ctrl.reset()  # a step must follow the last by Ts; after a reset, any time is t0
         ctrl.step(t, q=0.0, dq=0.0, th=0.0, dth=0.0)
+        assert ctrl.last["status"] == flexjoint.FaultStatus.OK
         assert ctrl.last["q_d"] == pytest.approx(minimum_jerk(t, amplitude, t0, duration), abs=1e-12), t
     # half-way the move is at half its amplitude; the logged q_d is the same curve throughout
     assert minimum_jerk(t0 + 0.5 * duration, amplitude, t0, duration) == pytest.approx(amplitude / 2)

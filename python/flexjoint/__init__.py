@@ -7,14 +7,14 @@ mode control around it — a Rust engine behind a Python API and the ``flexjoint
 its module's other names are imported from it: ``from flexjoint.montecarlo import draw``.
 """
 
-from .api import Controller, simulate
+from .api import Controller, FaultStatus, simulate
 from .batch import BatchResult, simulate_batch
 from .montecarlo import MonteCarloResult, montecarlo
 from .result import NoTrajectoryError, SimulationDiverged, SimulationResult
 from .scenario import Scenario, ScenarioError, load_scenario, scenario_from_dict
 
 __all__ = [
-    "Analysis", "BatchResult", "Controller", "MonteCarloResult", "NoTrajectoryError", "Scenario", "ScenarioError",
+    "Analysis", "BatchResult", "Controller", "FaultStatus", "MonteCarloResult", "NoTrajectoryError", "Scenario", "ScenarioError",
     "SimulationDiverged", "SimulationResult", "analyze", "load_scenario", "montecarlo", "scenario_from_dict",
     "simulate", "simulate_batch", "tune", "TuneSettings",
 ]

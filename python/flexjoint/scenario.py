@@ -59,6 +59,14 @@ def _non_negative(v):
     return math.isfinite(v) and v >= 0
 
 
+def _positive_bound(v):
+    return v > 0  # NaN fails; inf is no bound
+
+
+#: What flexjoint.Controller.step returns while a fault holds (control/guard.rs).
+FAULT_POLICIES = ("hold", "zero", "ramp")
+
+
 def _number(default, check=_finite, allowed="finite numbers", doc=""):
     return Field("float", default, check, allowed, doc)
 
@@ -127,6 +135,19 @@ SCHEMA: dict[str, dict[str, Field]] = {
         "reference_rate": _number(2.0, _positive, "finite numbers > 0",
                                   "with tau_max: how fast the realisable reference returns to q_d after a clip "
                                   "[rad/s] (T-eq. 50)"),
+    },
+    "safety": {
+        "policy": Field("str", "zero", lambda v: v in FAULT_POLICIES, ", ".join(FAULT_POLICIES),
+                        "torque of flexjoint.Controller.step while a fault holds: hold (the last good torque), "
+                        "zero, ramp (to zero at tau_rate_max); docs/deploy_faults.md"),
+        **{f"max_{k}": _number(1e3, _positive_bound, "numbers > 0 (inf: no bound)",
+                               f"a measured |{k}| beyond this is a bad measurement [{unit}]")
+           for k, unit in (("q", "rad"), ("dq", "rad/s"), ("th", "rad"), ("dth", "rad/s"))},
+        "time_tolerance": _number(0.5, lambda v: math.isfinite(v) and 0 <= v < 1, "finite numbers in [0, 1)",
+                                  "largest |t - t_prev - Ts| accepted by a step, as a fraction of Ts"),
+        "tau_rate_max": _number(None, _positive, "finite numbers > 0",
+                                "rate limit on every torque flexjoint.Controller.step returns [N m/s] "
+                                "(default: none; required by policy ramp)"),
     },
     "montecarlo": {
         "vary": Field("vary", [], doc="parameters drawn per run: a list of {key, dist, fraction}; key is a "
@@ -322,7 +343,8 @@ _TERM_NUMBERS = ("amplitude", "omega", "phase", "t0", "duration")
 
 
 #: Tables whose numbers describe a study, not a run.
-_STUDY_TABLES = ("montecarlo",)
+#: Tables a simulation run does not read: the study's settings, the per-step API's checks.
+_STUDY_TABLES = ("montecarlo", "safety")
 
 
 def _number_keys(table: str) -> list[str]:
@@ -453,6 +475,8 @@ def _check_consistency(s: dict) -> None:
         raise ScenarioError(f"sim.T / sim.Ts = {steps:.3g} periods: allowed at most {MAX_STEPS:.0e}")
     if sim["metrics_from"] > metrics_from_limit(sim):
         raise ScenarioError(metrics_from_error("sim.metrics_from", sim["metrics_from"], sim))
+    if s["safety"]["policy"] == "ramp" and s["safety"]["tau_rate_max"] is None:
+        raise ScenarioError("safety.policy = 'ramp': needs safety.tau_rate_max, the rate of the ramp [N m/s]")
     if s["controller.dob"]["enabled"] and not effective_model(s)["D"] > 0:
         raise ScenarioError("model.D = 0 with controller.dob.enabled: allowed values are > 0 (G_n^-1 is improper for D = 0)")
 
@@ -499,7 +523,7 @@ class Scenario:
     def with_values(self, values: dict[str, Any]) -> "Scenario":
         """A copy with some keys changed (dotted paths), validated again.
 
-        Numbers may be numpy scalars. The controller's model follows a changed ``plant.*`` key
+        Numbers may be numpy scalars; None unsets a key whose default is none. The controller's model follows a changed ``plant.*`` key
         unless this scenario sets the ``model.*`` key itself, as when the file says so.
         """
         raw = self.to_toml_dict()
@@ -510,7 +534,10 @@ class Scenario:
             node = raw
             for part in [p for p in table.split(".") if p]:
                 node = node.setdefault(part, {})
-            node[name] = value
+            if value is None and SCHEMA[table][name].default is None:
+                node.pop(name, None)  # None unsets a key whose default is none (actuator.tau_max)
+            else:
+                node[name] = value
         idapbc = raw.get("controller", {}).get("idapbc", {})
         law = idapbc.get("law", "paper")
         for key in sum(LAW_KEYS.values(), ()):
@@ -566,6 +593,11 @@ class Scenario:
                 "ismc": ({k: ismc[k] for k in ("d_max", "switching", "phi", "k1", "k2")}
                          if ismc["enabled"] else None),
                 "tau_max": s["actuator"]["tau_max"], "reference_rate": s["actuator"]["reference_rate"],
+            },
+            "safety": {
+                "policy": s["safety"]["policy"], "time_tolerance": s["safety"]["time_tolerance"],
+                "max_abs_state": [s["safety"][f"max_{k}"] for k in ("q", "dq", "th", "dth")],
+                "tau_rate_max": s["safety"]["tau_rate_max"],
             },
             "reference": s["reference"]["q_d"],
             "tau_f": s["disturbance"]["tau_f"],

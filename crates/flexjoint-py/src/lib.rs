@@ -10,11 +10,11 @@ use flexjoint_core::batch::RunSpec;
 use flexjoint_core::friction::{Friction, MotorFriction, NoFriction};
 use flexjoint_core::sensor::{Ideal, Sense, Sensor, SensorParams};
 use flexjoint_core::sim::{advance_with, Recorder, RunProgress, SimOutcome, TrajectoryLog};
-use flexjoint_core::{ControlOutput, Controller, Metrics, MetricsSummary};
+use flexjoint_core::{ControlOutput, Controller, FaultStatus, GuardedController, GuardedOutput, Metrics, MetricsSummary};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PySlice};
-use spec::{config_error, guarded, realism, spec};
+use spec::{config_error, guard_params, guarded, realism, spec};
 
 /// Work a single run does with the GIL released before it looks at Python again (for a pending
 /// Ctrl-C and to report progress), in units of one RK4 step; a period counts its substeps plus
@@ -165,12 +165,15 @@ fn simulate<'py>(
     })
 }
 
-/// The per-step controller for users who run their own loop.
+/// The per-step controller for users who run their own loop: the fault-safe step
+/// (`GuardedController`) with the scenario's `safety` table.
 #[pyclass(name = "CoreController", module = "flexjoint._core")]
 struct CoreController {
-    controller: Controller,
-    last: ControlOutput,
+    controller: GuardedController,
+    last: GuardedOutput,
 }
+
+const NO_STEP: GuardedOutput = GuardedOutput { out: ControlOutput { q_d: 0.0, th_d: 0.0, tau: 0.0, u0: 0.0, u_d: 0.0, tau_m: 0.0, sigma: 0.0, dhat: 0.0 }, status: FaultStatus::Ok };
 
 #[pymethods]
 impl CoreController {
@@ -178,32 +181,42 @@ impl CoreController {
     fn new(scenario: &Bound<PyDict>) -> PyResult<Self> {
         guarded(|| {
             let spec = spec(scenario)?;
-            Ok(CoreController { controller: Controller::new(&spec.controller).map_err(config_error)?, last: ControlOutput::default() })
+            let guard = guard_params(scenario)?;
+            let controller = GuardedController::new(&spec.controller, &guard).map_err(config_error)?;
+            Ok(CoreController { controller, last: NO_STEP })
         })
     }
 
-    /// Back to the initial state: the next step is t0 (filters at rest, sigma = 0).
+    /// Back to the initial state and no fault: the next step is t0 (filters at rest, sigma = 0).
     fn reset(&mut self) {
         self.controller.reset();
-        self.last = ControlOutput::default();
+        self.last = NO_STEP;
     }
 
-    /// One control period; returns tau_m [N m].
+    /// One control period; returns tau_m [N m], always finite (see `status`).
     fn step(&mut self, t: f64, q: f64, dq: f64, th: f64, dth: f64) -> PyResult<f64> {
         guarded(|| {
             self.last = self.controller.step(t, &[q, dq, th, dth]);
-            Ok(self.last.tau_m)
+            Ok(self.last.out.tau_m)
         })
     }
 
-    /// The signals of the last step (q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat).
+    /// The latched fault as its code (0 ok, 1 bad measurement, 2 bad time, 3 bad signal).
+    fn status(&self) -> u32 {
+        self.controller.status() as u32
+    }
+
+    /// The signals of the last step (q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat) and its
+    /// status code (0-4).
     fn last<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        output_dict(py, &self.last)
+        let d = output_dict(py, &self.last.out)?;
+        d.set_item("status", self.last.status as u32)?;
+        Ok(d)
     }
 
     /// The discretised DOB filters as {"Q": (A, B, C, D), "QGinv": (A, B, C, D)}, or None.
     fn dob_filters<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(dob) = self.controller.dob() else { return Ok(None) };
+        let Some(dob) = self.controller.controller().dob() else { return Ok(None) };
         let (q, q_gn_inv) = dob.filters();
         let d = PyDict::new(py);
         for (name, f) in [("Q", q), ("QGinv", q_gn_inv)] {

@@ -6,7 +6,7 @@ use flexjoint_core::batch::RunSpec;
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sensor::SensorParams;
 use flexjoint_core::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
-use flexjoint_core::{ConfigError, ControllerConfig, Disturbances, PlantParams, Signal, SimConfig, Term, TermKind};
+use flexjoint_core::{ConfigError, ControllerConfig, FaultPolicy, GuardParams, Disturbances, PlantParams, Signal, SimConfig, Term, TermKind};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -177,4 +177,28 @@ pub fn realism(dict: &Bound<PyDict>) -> PyResult<(SensorParams, Option<Friction>
         ),
     };
     Ok((sensor, friction))
+}
+
+/// The checks and limits of the fault-safe per-step controller: the scenario's `safety` table
+/// (validated by `flexjoint.scenario`), with the output limit `actuator.tau_max`.
+pub fn guard_params(dict: &Bound<PyDict>) -> PyResult<GuardParams> {
+    let s = required_table(dict, "safety", "scenario")?;
+    let c = required_table(dict, "controller", "scenario")?;
+    let policy: String = item(&s, "policy", "safety")?;
+    let policy = match policy.as_str() {
+        "hold" => FaultPolicy::Hold,
+        "zero" => FaultPolicy::Zero,
+        "ramp" => FaultPolicy::Ramp,
+        other => return Err(PyValueError::new_err(format!("safety.policy = {other:?}: allowed values are hold, zero, ramp"))),
+    };
+    let max: Vec<f64> = item(&s, "max_abs_state", "safety")?;
+    let max_abs_state: [f64; 4] =
+        max.try_into().map_err(|_| PyValueError::new_err("safety.max_abs_state: expected 4 values (q, dq, th, dth)"))?;
+    Ok(GuardParams {
+        policy,
+        max_abs_state,
+        time_tolerance: item(&s, "time_tolerance", "safety")?,
+        tau_max: item(&c, "tau_max", "actuator")?,
+        tau_rate_max: item(&s, "tau_rate_max", "safety")?,
+    })
 }

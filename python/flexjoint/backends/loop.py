@@ -91,7 +91,11 @@ def run_loop(scenario, plant: Plant, log: bool = True, controller=None) -> Simul
     """
     from ..api import Controller
 
-    ctrl = controller or Controller(scenario)
+    # The simulated controller is the one sim.rs runs: the per-step checks never bound a state
+    # (sim.max_abs does) nor limit the torque's rate; a non-finite signal is a divergence.
+    ctrl = controller or Controller(scenario.with_values({
+        "safety.policy": "zero", "safety.tau_rate_max": None,
+        **{f"safety.max_{k}": math.inf for k in _STATE_NAMES}}))
     ctrl.reset()
     ts, steps = scenario.get("sim.Ts"), scenario.steps
     decimate, max_abs = scenario.get("sim.decimate"), scenario.get("sim.max_abs")
@@ -105,10 +109,12 @@ def run_loop(scenario, plant: Plant, log: bool = True, controller=None) -> Simul
         t = k * ts
         x = plant.state()
         tau_m = ctrl.step(t, *x)
-        if not abs(tau_m) <= max_abs:
-            divergence, done = {"t": t, "signal": "tau_m", "value": float(tau_m)}, k
-            break
         out = ctrl.last
+        if out["status"] or not abs(tau_m) <= max_abs:
+            # A fault (a non-finite signal) is where the bare step would have returned NaN.
+            value = float(tau_m) if not out["status"] else math.nan
+            divergence, done = {"t": t, "signal": "tau_m", "value": value}, k
+            break
         metrics.record(t, x, out)
         if log and k % decimate == 0:
             rows.append([t, *x, *(out[n] for n in _SIGNALS)])

@@ -1,0 +1,58 @@
+"""Type stubs of the compiled module ``flexjoint._core`` (crates/flexjoint-py): thin bindings of
+the Rust core. The Python API (``flexjoint.simulate``, ``flexjoint.Controller``, ...) validates
+scenarios and arguments before calling these; ``make test`` checks the stubs against the module
+with ``python -m mypy.stubtest flexjoint._core``."""
+
+from collections.abc import Callable, Sequence
+from typing import Any, final
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["simulate", "CoreController", "BatchJob"]
+
+def simulate(
+    scenario: dict[str, Any],
+    log: bool = True,
+    decimate: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+    chunk_periods: int = 0,
+) -> dict[str, Any]:
+    """Runs one scenario (the dict of ``Scenario.to_core``): ``columns``, ``metrics``, ``steps``,
+    ``divergence``."""
+
+@final
+class CoreController:
+    """The fault-safe per-step controller of a scenario (``GuardedController``)."""
+
+    def __new__(cls, scenario: dict[str, Any]) -> CoreController: ...
+    def reset(self) -> None:
+        """Back to the initial state with no fault; the next step is t0."""
+    def step(self, t: float, q: float, dq: float, th: float, dth: float) -> float:
+        """One period: tau_m [N m], always finite."""
+    def status(self) -> int:
+        """The latched fault's code: 0 ok, 1 bad measurement, 2 bad time, 3 bad signal."""
+    def last(self) -> dict[str, float]:
+        """The last step's signals and its ``status`` code (0-4)."""
+    def dob_filters(
+        self,
+    ) -> dict[str, tuple[list[list[float]], list[float], list[float], float]] | None:
+        """The discretised DOB filters ``{"Q": (A, B, C, D), "QGinv": (A, B, C, D)}``, or None."""
+
+@final
+class BatchJob:
+    """A checked batch of runs, run on all cores with the GIL released."""
+
+    @staticmethod
+    def from_overrides(
+        scenario: dict[str, Any], paths: Sequence[str], columns: Sequence[npt.NDArray[np.float64]]
+    ) -> BatchJob: ...
+    @staticmethod
+    def from_list(scenarios: list[dict[str, Any]]) -> BatchJob: ...
+    def __len__(self) -> int: ...
+    def done(self) -> int:
+        """Runs finished so far."""
+    def cancel(self) -> None:
+        """Asks the running batch to stop; runs not finished come back with ``completed = False``."""
+    def run(self, threads: int = 0) -> dict[str, Any]:
+        """Runs the batch: numpy arrays, one entry per run (metrics, steps, completed, divergence)."""
