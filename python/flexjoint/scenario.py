@@ -342,8 +342,8 @@ TERM_PATH = re.compile(r"^(reference\.q_d|disturbance\.tau_f|disturbance\.tau_ex
 _TERM_NUMBERS = ("amplitude", "omega", "phase", "t0", "duration")
 
 
-#: Tables whose numbers describe a study, not a run.
-#: Tables a simulation run does not read: the study's settings, the per-step API's checks.
+#: Tables whose numbers a simulation run does not read: a study's settings, the checks of the
+#: per-step controller (``safety``).
 _STUDY_TABLES = ("montecarlo", "safety")
 
 
