@@ -7,10 +7,15 @@
 //! - "ISMC without DOB": link PD (+ gravity feed-forward), IDA-PBC, ISMC.
 //! Motor inertia reduction (eq. 2) is always the last stage, followed by the actuator limit
 //! where one is set.
+//!
+//! [`GuardedController`] (guard.rs) wraps the composite controller for the per-step API: bad
+//! measurements and times become a [`FaultStatus`] and a safe torque. The simulation loop calls
+//! [`Controller::step`] directly.
 
 pub mod conditioned_reference;
 pub mod dob;
 pub mod gravity_ff;
+pub mod guard;
 pub mod idapbc;
 pub mod inertia;
 pub mod ismc;
@@ -20,6 +25,7 @@ pub mod saturation;
 pub use conditioned_reference::ConditionedReference;
 pub use dob::{Dob, DobInput, DobParams};
 pub use gravity_ff::GravityFeedForward;
+pub use guard::{FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput};
 pub use idapbc::{IdaPbc, MotorLaw};
 pub use inertia::InertiaReduction;
 pub use ismc::{Ismc, IsmcParams, Switching};
@@ -100,6 +106,15 @@ pub struct ControlOutput {
     pub dhat: f64,
 }
 
+/// The block states of a [`Controller`], without the parameters (about 200 bytes of the
+/// controller's 1920): what one step changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BlockStates {
+    dob: Option<dob::DobState>,
+    ismc: Option<Ismc>,
+    conditioned: ConditionedReference,
+}
+
 /// The composite controller: the blocks a [`ControllerConfig`] selects, with their states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
@@ -156,6 +171,22 @@ impl Controller {
             ismc.reset();
         }
         self.conditioned.reset();
+    }
+
+    /// What [`Controller::step`] changes (the block states, not their parameters): a small
+    /// copy that [`Controller::restore`] returns to, for a step to be undone.
+    #[inline(always)]
+    pub(crate) fn states(&self) -> BlockStates {
+        BlockStates { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
+    }
+
+    /// Back to the block states of [`Controller::states`].
+    pub(crate) fn restore(&mut self, states: &BlockStates) {
+        if let (Some(dob), Some(state)) = (&mut self.dob, &states.dob) {
+            dob.restore(state);
+        }
+        self.ismc = states.ismc;
+        self.conditioned = states.conditioned;
     }
 
     /// The DOB block, if this composition has one.
