@@ -194,6 +194,14 @@ impl Discrete {
         state.x[..self.n].copy_from_slice(&next[..self.n]);
     }
 
+    /// Corrects the last [`Discrete::advance`] for an input that was `du` larger than the one
+    /// given: `x <- x + Bd du`, since the advance is linear in its input.
+    pub fn correct_input(&self, state: &mut FilterState, du: f64) {
+        for i in 0..self.n {
+            state.x[i] += self.b[i] * du;
+        }
+    }
+
     /// [`Discrete::output`] for a filter of order `N` (`N == self.n`), for the per-step path (the
     /// DOB dispatches on its order once per period): the order as a constant, so the loops
     /// unroll; the operations and their order are those of [`Discrete::output`].

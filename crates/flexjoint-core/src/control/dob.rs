@@ -141,27 +141,17 @@ impl Dob {
         self.q.advance_n::<M>(&mut self.q_state, v);
     }
 
-    /// One period under an actuator limit, in two halves: the estimate (th_d, dhat) now, and
-    /// [`Dob::advance_conditioned`] once the applied torque is known (T-eq. 49).
-    pub fn estimate(&mut self, th_c: f64, q: f64) -> (f64, f64) {
-        self.start_at(q);
-        // The plain loops over the order (equal to the unrolled ones bit for bit, tests/filters.rs).
-        let dhat = self.q_gn_inv.output(&self.q_gn_inv_state, q) - self.q.output(&self.q_state, 0.0);
-        (th_c - dhat, dhat)
+    /// Corrects the period just stepped under an actuator limit (T-eq. 49): fed the command,
+    /// the observer is given the motor reference `th_d_applied` that the applied torque realised
+    /// instead of the `th_d` it computed, so that it does not integrate what the actuator could
+    /// not do; fed the measured th, it already saw what happened and nothing changes.
+    pub fn condition(&mut self, th_d: f64, th_d_applied: f64) {
+        if self.input == DobInput::Command {
+            self.q.correct_input(&mut self.q_state, th_d_applied - th_d);
+        }
     }
 
-    /// Advances both filters after [`Dob::estimate`]: fed the command, the observer is given the
-    /// reference `th_d_applied` that the applied torque realises (conditioning, T-eq. 49), so it
-    /// does not integrate what the actuator could not do; fed the measurement, it reads `th`.
-    pub fn advance_conditioned(&mut self, q: f64, th: f64, th_d_applied: f64) {
-        let v = match self.input {
-            DobInput::Command => th_d_applied,
-            DobInput::Measured => th,
-        };
-        self.q_gn_inv.advance(&mut self.q_gn_inv_state, q);
-        self.q.advance(&mut self.q_state, v);
-    }
-
+    #[inline(always)]
     fn start_at(&mut self, q: f64) {
         if !self.started {
             // At rest at q both filters read q (both DC gains are 1), so dhat starts at 0.

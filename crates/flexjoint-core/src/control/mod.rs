@@ -115,6 +115,18 @@ pub(crate) struct BlockStates {
     conditioned: ConditionedReference,
 }
 
+/// The signals of one period that the actuator-limit stage needs.
+#[derive(Debug, Clone, Copy)]
+struct Period {
+    u0: f64,
+    tau: f64,
+    dth: f64,
+    th_c: f64,
+    th_d: f64,
+    dhat: f64,
+    q_r: f64,
+}
+
 /// The composite controller: the blocks a [`ControllerConfig`] selects, with their states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
@@ -200,22 +212,29 @@ impl Controller {
     pub fn step(&mut self, t: f64, x: &Measurement) -> ControlOutput {
         let [q, dq, th, dth] = *x;
         let q_d = self.reference.value(t);
+        let dq_d = self.reference.derivative(t);
         let tau = self.model.joint_torque(x);
-        if let Some(limit) = self.saturation {
-            return self.step_limited(&limit, t, q_d, tau, x);
-        }
-        let th_c = self.link_command(q_d, self.reference.derivative(t), q, dq);
+        // Under an actuator limit the link law works from the realisable reference (T-eq. 50),
+        // which is q_d itself until the limit clips.
+        let (q_r, dq_r) = match self.saturation {
+            Some(_) => self.conditioned.reference(q_d, dq_d),
+            None => (q_d, dq_d),
+        };
+        let th_c = self.link_command(q_r, dq_r, q, dq);
         let (th_d, dhat) = match &mut self.dob {
             Some(dob) => dob.step(th_c, q, th),
             None => (th_c, 0.0),
         };
         let u0 = self.motor.step(th_d, x);
-        let (u_d, sigma, tau_m) = match &mut self.ismc {
-            None => (0.0, 0.0, self.inertia.step(u0, tau)),
-            Some(ismc) => {
-                let out = ismc.step(u0, tau, dth);
-                (out.u_d, out.sigma, self.inertia.step(u0 + out.u_d, tau))
-            }
+        let (u_d, sigma, tau_m) = match self.saturation {
+            None => match &mut self.ismc {
+                None => (0.0, 0.0, self.inertia.step(u0, tau)),
+                Some(ismc) => {
+                    let out = ismc.step(u0, tau, dth);
+                    (out.u_d, out.sigma, self.inertia.step(u0 + out.u_d, tau))
+                }
+            },
+            Some(limit) => self.limited(&limit, Period { u0, tau, dth, th_c, th_d, dhat, q_r }),
         };
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
@@ -238,44 +257,40 @@ impl Controller {
         q_r + (th_c_applied - th_c) / (1.0 + self.link.kp)
     }
 
-    /// [`Controller::step`] under an actuator limit, with every loop conditioned on the torque
-    /// the actuator applies (T-eq. 49): the ISMC's nominal model integrates the applied u0
+    /// The last stages under an actuator limit, with every loop conditioned on the torque the
+    /// actuator applies (T-eq. 49): the ISMC's nominal model integrates the applied u0
     /// (T-eq. 44); the DOB, fed the command, is given the motor reference that this torque
-    /// realises; and the link law works from the realisable reference (T-eq. 50). None of
-    /// them integrates what the actuator could not do. Unclipped and caught up, this is the
-    /// unlimited step.
-    fn step_limited(&mut self, limit: &Saturation, t: f64, q_d: f64, tau: f64, x: &Measurement) -> ControlOutput {
-        let [q, dq, th, dth] = *x;
-        let (q_r, dq_r) = self.conditioned.reference(q_d, self.reference.derivative(t));
-        let th_c = self.link_command(q_r, dq_r, q, dq);
-        let (th_d, dhat) = match &mut self.dob {
-            Some(dob) => dob.estimate(th_c, q),
-            None => (th_c, 0.0),
-        };
-        let u0 = self.motor.step(th_d, x);
+    /// realises; and the realisable reference of the link law is reset to the one that gives it
+    /// (T-eq. 50). None of them integrates what the actuator could not do. Unclipped, and with
+    /// q_r caught up with q_d, this is the unlimited step. Returns (u_d, sigma, tau_m).
+    #[inline(never)] // out of the unlimited step's code, which stays as it was (measured)
+    fn limited(&mut self, limit: &Saturation, p: Period) -> (f64, f64, f64) {
         let (u_d, sigma) = match &mut self.ismc {
             Some(ismc) => {
-                let out = ismc.switch(dth);
+                let out = ismc.switch(p.dth);
                 (out.u_d, out.sigma)
             }
             None => (0.0, 0.0),
         };
-        let command = self.inertia.step(u0 + u_d, tau);
+        let command = self.inertia.step(p.u0 + u_d, p.tau);
         let tau_m = limit.step(command);
-        let u0_applied = if tau_m == command { u0 } else { self.inertia.input_for(tau_m, tau) - u_d };
+        if tau_m == command {
+            if let Some(ismc) = &mut self.ismc {
+                ismc.advance(p.u0, p.tau);
+            }
+            self.conditioned.unclipped(p.q_r);
+            return (u_d, sigma, tau_m);
+        }
+        let u0_applied = self.inertia.input_for(tau_m, p.tau) - u_d;
         if let Some(ismc) = &mut self.ismc {
-            ismc.advance(u0_applied, tau);
+            ismc.advance(u0_applied, p.tau);
         }
         let gain = self.motor.reference_gain();
-        let th_d_applied = if tau_m == command || gain == 0.0 { th_d } else { th_d + (u0_applied - u0) / gain };
+        let th_d_applied = if gain == 0.0 { p.th_d } else { p.th_d + (u0_applied - p.u0) / gain };
         if let Some(dob) = &mut self.dob {
-            dob.advance_conditioned(q, th, th_d_applied);
+            dob.condition(p.th_d, th_d_applied);
         }
-        if tau_m == command {
-            self.conditioned.unclipped(q_r);
-        } else {
-            self.conditioned.clipped(self.realised_reference(th_d_applied + dhat, th_c, q_r));
-        }
-        ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
+        self.conditioned.clipped(self.realised_reference(th_d_applied + p.dhat, p.th_c, p.q_r));
+        (u_d, sigma, tau_m)
     }
 }
