@@ -25,6 +25,8 @@ pub mod sensor;
 pub mod signal;
 pub mod sim;
 #[cfg(feature = "std")]
+pub mod spec;
+#[cfg(feature = "std")]
 pub mod trajectory;
 
 pub use control::{Controller, ControllerConfig, ControlOutput, Measurement};
