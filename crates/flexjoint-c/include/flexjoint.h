@@ -24,8 +24,8 @@ enum FlexjointResult
 typedef int32_t FlexjointResult;
 #endif // __cplusplus
 
-// What a step says about its measurement and output; the values of
-// `flexjoint_core::control::FaultStatus`. On anything but `OK` the torque is the fault
+// What a step says about its measurement and output: the values of
+// `flexjoint_core::control::FaultStatus` (checked by a test). On anything but `OK` the torque is the fault
 // policy's safe torque, never NaN (docs/deploy_faults.md).
 enum FlexjointStatus
 #ifdef __cplusplus

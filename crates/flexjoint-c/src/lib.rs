@@ -9,12 +9,15 @@ use core::ffi::{c_char, CStr};
 use core::mem::size_of;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use flexjoint_core::{ConfigError, ControlOutput, Controller, ControllerConfig};
+use flexjoint_core::control::{GuardParams, GuardedController};
+use flexjoint_core::{ConfigError, ControlOutput, ControllerConfig};
+#[cfg(test)]
+use flexjoint_core::Controller;
 
 pub mod scenario;
 
-/// What a step says about its measurement and output; the values of
-/// `flexjoint_core::control::FaultStatus`. On anything but `OK` the torque is the fault
+/// What a step says about its measurement and output: the values of
+/// `flexjoint_core::control::FaultStatus` (checked by a test). On anything but `OK` the torque is the fault
 /// policy's safe torque, never NaN (docs/deploy_faults.md).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -70,19 +73,19 @@ impl FlexjointOutput {
     }
 }
 
-/// The controller behind a handle. Until the guarded controller of the fault policy is in the
-/// core, the plain [`Controller`] with status always `OK`; switching is this block alone
-/// (`GuardedController::new(config, &GuardParams::default())`, `step` returning its
-/// `GuardedOutput { out, status }`).
-struct Engine(Controller);
+/// The controller behind a handle: the core's [`GuardedController`] with the default checks
+/// ([`GuardParams::DEFAULT`]: the zero-torque policy, |x_i| <= 1e3, t advancing by Ts within
+/// half a period, no output limits), its status passed through as [`FlexjointStatus`].
+struct Engine(GuardedController);
 
 impl Engine {
     fn new(config: &ControllerConfig) -> Result<Self, ConfigError> {
-        Controller::new(config).map(Engine)
+        GuardedController::new(config, &GuardParams::DEFAULT).map(Engine)
     }
     #[inline(always)]
     fn step(&mut self, t: f64, x: &[f64; 4]) -> (ControlOutput, u32) {
-        (self.0.step(t, x), FlexjointStatus::Ok as u32)
+        let g = self.0.step(t, x);
+        (g.out, g.status as u32)
     }
     fn reset(&mut self) {
         self.0.reset();
@@ -340,6 +343,31 @@ mod tests {
             assert_eq!(out, FlexjointOutput::new(&expected, 0));
             assert_eq!(paper.step(t, &x).tau_m.to_bits(), out.tau_m.to_bits());
         }
+        // A NaN measurement is a status and a finite torque, then latched until reset.
+        let size = size_of::<FlexjointOutput>();
+        let t = 2000.0 * 1e-4;
+        assert_eq!(unsafe { flexjoint_controller_step(h, t, f64::NAN, 0.0, 0.0, 0.0, &mut out, size) }, 0);
+        assert_eq!(out.status, FlexjointStatus::BadMeasurement as u32);
+        assert!(out.tau_m.is_finite());
+        assert_eq!(unsafe { flexjoint_controller_step(h, t + 1e-4, 0.5, 0.0, 0.0, 0.0, &mut out, size) }, 0);
+        assert_eq!(out.status, FlexjointStatus::Latched as u32);
+        assert_eq!(unsafe { flexjoint_controller_reset(h) }, 0);
+        assert_eq!(unsafe { flexjoint_controller_step(h, 0.0, 0.5, 0.0, 0.0, 0.0, &mut out, size) }, 0);
+        assert_eq!(out.status, FlexjointStatus::Ok as u32);
         unsafe { flexjoint_controller_free(h) };
+    }
+
+    #[test]
+    fn status_values_are_the_cores() {
+        use flexjoint_core::control::FaultStatus as F;
+        for (ours, core) in [
+            (FlexjointStatus::Ok, F::Ok),
+            (FlexjointStatus::BadMeasurement, F::BadMeasurement),
+            (FlexjointStatus::BadTime, F::BadTime),
+            (FlexjointStatus::BadSignal, F::BadSignal),
+            (FlexjointStatus::Latched, F::Latched),
+        ] {
+            assert_eq!(ours as u32, core as u32);
+        }
     }
 }
