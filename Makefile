@@ -8,7 +8,16 @@ OUT    ?= results/paper
 WHEELS := target/wheels
 WHEEL_VENV := target/wheel-venv
 
-.PHONY: setup reproduce test test-rust test-python test-wheel bench clean
+.PHONY: setup reproduce test test-rust test-c test-embedded test-python test-wheel c-examples bench clean
+
+# The C ABI (crates/flexjoint-c) and its examples, built with the system C and C++ compilers.
+CC       ?= cc
+CXX      ?= c++
+CLIB     := target/release/libflexjoint.a
+CINCLUDE := crates/flexjoint-c/include
+CBUILD   := target/c
+# What the Rust static library needs from the system (cargo rustc --print native-static-libs).
+CLIBS    := -lgcc_s -lutil -lrt -lpthread -lm -ldl -lc
 
 setup:
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,11 +27,29 @@ setup:
 reproduce: setup
 	$(VENV)/bin/flexjoint reproduce --out $(OUT) --readme README.md
 
-test: setup test-rust test-python test-wheel
+test: setup test-rust test-embedded test-c test-python test-wheel
 
 test-rust:
 	cargo test -p flexjoint-core --release
 	cargo test -p flexjoint-bench --release --lib   # the flat reference loop is the engine, bit for bit
+
+# The core without std, as on a microcontroller (the no_std build: libm's sine).
+test-embedded:
+	cargo build -p flexjoint-core --no-default-features --release
+
+c-examples:
+	cargo build -p flexjoint-c --release
+	@mkdir -p $(CBUILD)
+	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -I$(CINCLUDE) examples/c/closed_loop.c $(CLIB) $(CLIBS) -o $(CBUILD)/closed_loop
+	$(CXX) -std=c++17 -O2 -Wall -Wextra -Werror -I$(CINCLUDE) -Iexamples/cpp examples/cpp/test_flexjoint.cpp $(CLIB) $(CLIBS) -o $(CBUILD)/test_flexjoint_cpp
+
+# The ABI's own tests (panics, null pointers, sizes, no allocation, the header not stale), the
+# C closed loop (compared bit for bit with flexjoint.Controller.step by tests/test_c_abi.py)
+# and the C++ wrapper and ros2_control-shaped adapter.
+test-c: c-examples
+	cargo test -p flexjoint-c --release
+	$(CBUILD)/closed_loop scenarios/paper/proposed_both.toml $(CBUILD)/closed_loop.csv 2.0
+	$(CBUILD)/test_flexjoint_cpp scenarios/paper/proposed_both.toml
 
 test-python:
 	$(PY) -m pytest -q

@@ -46,7 +46,9 @@ impl<'a> KeyValues for TomlView<'a> {
     fn count(&self, key: &str, path: &str) -> Result<usize, String> {
         match self.get(key, path)? {
             Value::Integer(i) if *i >= 0 => Ok(*i as usize),
-            v => Err(format!("{path}.{key} = {v}: expected an integer >= 0")),
+            Value::Integer(i) => Err(format!("{path}.{key} = {i}: expected an integer >= 0")),
+            Value::Float(x) => Err(format!("{path}.{key} = {x}: expected an integer >= 0")),
+            v => Err(format!("{path}.{key}: expected an integer >= 0, got {}", type_name(v))),
         }
     }
     fn flag(&self, key: &str, path: &str) -> Result<bool, String> {

@@ -1,0 +1,116 @@
+"""The C ABI (crates/flexjoint-c) against the Python package, bit for bit.
+
+- The C closed loop (examples/c/closed_loop.c: its own plant, the controller through the static
+  library) recorded its measurements and outputs; fed to `flexjoint.Controller.step`, the same
+  measurements give the same torques and signals, to the bit.
+- Through the shared library (ctypes), every paper scenario, written complete as
+  `Scenario.to_toml_dict` writes it, gives the controller that `Scenario.to_core` gives the
+  Python bindings: the one reader of the controller's keys, read from a TOML table and a dict.
+
+The programs are built by `make c-examples` (run here when they are missing).
+"""
+
+from __future__ import annotations
+
+import csv
+import ctypes
+import math
+import subprocess
+from pathlib import Path
+
+import pytest
+import tomli_w
+
+import flexjoint
+from flexjoint.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+BUILD = ROOT / "target/c"
+SCENARIO = ROOT / "scenarios/paper/proposed_both.toml"
+SIGNALS = ("tau_m", "q_d", "th_d", "tau", "u0", "u_d", "sigma", "dhat")
+
+
+@pytest.fixture(scope="module")
+def built():
+    if not (BUILD / "closed_loop").exists() or not (ROOT / "target/release/libflexjoint.so").exists():
+        subprocess.run(["make", "-s", "c-examples"], cwd=ROOT, check=True)
+
+
+class Output(ctypes.Structure):
+    _fields_ = [(name, ctypes.c_double) for name in SIGNALS] + [("status", ctypes.c_uint32)]
+
+
+@pytest.fixture(scope="module")
+def lib(built):
+    lib = ctypes.CDLL(str(ROOT / "target/release/libflexjoint.so"))
+    lib.flexjoint_controller_new.restype = ctypes.c_void_p
+    lib.flexjoint_controller_new.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_size_t]
+    lib.flexjoint_controller_step.restype = ctypes.c_int32
+    lib.flexjoint_controller_step.argtypes = [ctypes.c_void_p] + [ctypes.c_double] * 5 + [ctypes.POINTER(Output), ctypes.c_size_t]
+    lib.flexjoint_controller_free.argtypes = [ctypes.c_void_p]
+    lib.flexjoint_output_size.restype = ctypes.c_size_t
+    lib.flexjoint_version.restype = ctypes.c_char_p
+    assert lib.flexjoint_output_size() == ctypes.sizeof(Output)
+    return lib
+
+
+def test_c_closed_loop_matches_python_controller_bit_for_bit(built, tmp_path):
+    out = tmp_path / "loop.csv"
+    subprocess.run([BUILD / "closed_loop", SCENARIO, out, "1.0"], check=True, capture_output=True)
+    with out.open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 10_000
+    ctrl = flexjoint.Controller(load_scenario(SCENARIO))
+    for row in rows:
+        t, q, dq, th, dth = (float(row[k]) for k in ("t", "q", "dq", "th", "dth"))
+        tau_m = ctrl.step(t, q, dq, th, dth)
+        assert int(row["status"]) == 0
+        assert tau_m.hex() == float(row["tau_m"]).hex(), f"t = {t}"
+        last = ctrl.last
+        for k in SIGNALS:
+            assert float(row[k]).hex() == float(last[k]).hex(), f"{k} at t = {t}"
+    # The loop moved: the link left 0 and heads for q_d = 1 rad.
+    assert float(rows[-1]["q"]) > 0.5
+
+
+def complete_toml(scenario) -> str:
+    """The scenario as TOML, with the controller's effective model written out."""
+    raw = scenario.to_toml_dict()
+    raw["model"] = dict(scenario.model)
+    return tomli_w.dumps(raw)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios/paper").glob("*.toml")), ids=lambda p: p.stem)
+def test_c_abi_reads_every_paper_scenario_as_python_does(lib, path):
+    scenario = load_scenario(path)
+    error = ctypes.create_string_buffer(256)
+    handle = lib.flexjoint_controller_new(complete_toml(scenario).encode(), error, len(error))
+    assert handle, error.value.decode()
+    try:
+        ctrl = flexjoint.Controller(scenario)
+        out = Output()
+        for k in range(3000):
+            t = k * scenario.data["sim"]["Ts"]
+            x = (0.5 + 0.3 * math.sin(7 * t), 0.2 * math.cos(3 * t), 0.6 + 0.1 * math.sin(11 * t), -0.2)
+            tau_m = ctrl.step(t, *x)
+            assert lib.flexjoint_controller_step(handle, t, *x, ctypes.byref(out), ctypes.sizeof(out)) == 0
+            assert out.status == 0
+            assert out.tau_m.hex() == tau_m.hex(), f"{path.stem} at t = {t}"
+            last = ctrl.last
+            assert all(getattr(out, k).hex() == float(last[k]).hex() for k in SIGNALS)
+    finally:
+        lib.flexjoint_controller_free(handle)
+
+
+def test_c_abi_names_the_key_of_bad_input(lib):
+    scenario = load_scenario(SCENARIO)
+    raw = scenario.to_toml_dict()
+    raw["controller"]["dob"]["order"] = "two"
+    error = ctypes.create_string_buffer(256)
+    assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
+    assert error.value.decode() == "controller.dob.order: expected an integer >= 0, got string"
+    raw = scenario.to_toml_dict()
+    del raw["controller"]["idapbc"]["Kf"]
+    assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
+    assert error.value.decode() == "controller.idapbc.Kf: missing"
+    assert lib.flexjoint_version().decode() == flexjoint.__version__
