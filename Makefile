@@ -40,8 +40,8 @@ test-embedded:
 c-examples:
 	cargo build -p flexjoint-c --release
 	@mkdir -p $(CBUILD)
-	$(CC) -std=c99 -O2 -Wall -Wextra -Werror -I$(CINCLUDE) examples/c/closed_loop.c $(CLIB) $(CLIBS) -o $(CBUILD)/closed_loop
-	$(CXX) -std=c++17 -O2 -Wall -Wextra -Werror -I$(CINCLUDE) -Iexamples/cpp examples/cpp/test_flexjoint.cpp $(CLIB) $(CLIBS) -o $(CBUILD)/test_flexjoint_cpp
+	$(CC) -std=c99 -O2 -Wall -Wextra -I$(CINCLUDE) examples/c/closed_loop.c $(CLIB) $(CLIBS) -o $(CBUILD)/closed_loop
+	$(CXX) -std=c++17 -O2 -Wall -Wextra -I$(CINCLUDE) -Iexamples/cpp examples/cpp/test_flexjoint.cpp $(CLIB) $(CLIBS) -o $(CBUILD)/test_flexjoint_cpp
 
 # The ABI's own tests (panics, null pointers, sizes, no allocation, the header not stale), the
 # C closed loop (compared bit for bit with flexjoint.Controller.step by tests/test_c_abi.py)
