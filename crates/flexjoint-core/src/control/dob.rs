@@ -40,6 +40,14 @@ pub struct Dob {
     started: bool,
 }
 
+/// The DOB's state alone: what a step changes (see [`Dob::state`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DobState {
+    q_state: FilterState,
+    q_gn_inv_state: FilterState,
+    started: bool,
+}
+
 impl Dob {
     /// Designs both filters for the nominal `model`, discretised by ZOH at `ts`.
     pub fn new(params: &DobParams, model: &PlantParams, ts: f64) -> Result<Self, ConfigError> {
@@ -73,6 +81,20 @@ impl Dob {
     /// The discretised Q(s) and Q(s) G_n^-1(s), for inspection and tests.
     pub fn filters(&self) -> (&Discrete, &Discrete) {
         (&self.q, &self.q_gn_inv)
+    }
+
+    /// The block's state alone (both filters' states), without the designed filters.
+    #[inline(always)]
+    pub fn state(&self) -> DobState {
+        DobState { q_state: self.q_state, q_gn_inv_state: self.q_gn_inv_state, started: self.started }
+    }
+
+    /// Back to a state taken by [`Dob::state`].
+    #[inline(always)]
+    pub fn restore(&mut self, state: &DobState) {
+        self.q_state = state.q_state;
+        self.q_gn_inv_state = state.q_gn_inv_state;
+        self.started = state.started;
     }
 
     /// Forgets the filter history; the next step starts both filters at rest at the measured q.

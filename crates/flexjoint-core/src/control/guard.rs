@@ -183,11 +183,12 @@ impl GuardedController {
         if !self.measurement_ok(x) {
             return self.fault(FaultStatus::BadMeasurement);
         }
-        // Stepped in place, rolled back from the copy on a bad signal: one copy per good step.
-        let before = self.inner;
+        // Stepped in place, rolled back on a bad signal from a copy of the block states (not of
+        // the whole controller: its designed filters are most of its bytes and never change).
+        let before = self.inner.state();
         let out = self.inner.step(t, x);
         if !finite_output(&out) {
-            self.inner = before;
+            self.inner.restore(&before);
             return self.fault(FaultStatus::BadSignal);
         }
         self.t_prev = Some(t);

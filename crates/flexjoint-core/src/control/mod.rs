@@ -23,7 +23,7 @@ pub mod link_pd;
 pub mod saturation;
 
 pub use conditioned_reference::ConditionedReference;
-pub use dob::{Dob, DobInput, DobParams};
+pub use dob::{Dob, DobInput, DobParams, DobState};
 pub use gravity_ff::GravityFeedForward;
 pub use guard::{FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput};
 pub use idapbc::{IdaPbc, MotorLaw};
@@ -121,6 +121,14 @@ pub struct Controller {
     conditioned: ConditionedReference,
 }
 
+/// The state of a [`Controller`] that its steps change, to roll a step back.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerState {
+    dob: Option<DobState>,
+    ismc: Option<Ismc>,
+    conditioned: ConditionedReference,
+}
+
 impl Controller {
     /// Builds every selected block, checking its parameters; designs the DOB filters at Ts.
     pub fn new(config: &ControllerConfig) -> Result<Self, ConfigError> {
@@ -162,6 +170,23 @@ impl Controller {
             ismc.reset();
         }
         self.conditioned.reset();
+    }
+
+    /// What a step changes: the states of the DOB, the ISMC and the conditioned reference
+    /// (a few hundred bytes; the designed filters and the gains are left out).
+    #[inline(always)]
+    pub fn state(&self) -> ControllerState {
+        ControllerState { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
+    }
+
+    /// Back to a state taken by [`Controller::state`] of this controller.
+    #[inline(always)]
+    pub fn restore(&mut self, state: &ControllerState) {
+        if let (Some(dob), Some(s)) = (&mut self.dob, &state.dob) {
+            dob.restore(s);
+        }
+        self.ismc = state.ismc;
+        self.conditioned = state.conditioned;
     }
 
     /// The DOB block, if this composition has one.
