@@ -9,6 +9,9 @@ disturbances, `scenarios/paper/proposed_both.toml`. Rows:
   them; reused buffers) and with metrics only, Ts = 1e-4 s, 100,000 periods, interleaved round
   by round, medians (`target/release/flexjoint-bench`);
 - one controller step alone (Rust), and `flexjoint.Controller.step` called from Python;
+- one step through the C ABI, timed from C (`examples/c/bench_step.c`, compiled here with the
+  system C compiler against the static library): the guarded controller of the ABI, as a
+  ratio to the Rust step above; the static library's size and the controller's footprint;
 - `flexjoint.simulate` through the Python API with the result arrays (median wall per run);
 - `flexjoint.simulate_batch`: N = 10^4 runs of 10 s at Ts = 1e-3 s (10^8 scenario-steps), a
   Monte Carlo over plant stiffness, DOB cut-off and matched-disturbance amplitude, on 1 and 2
@@ -113,6 +116,22 @@ def controller_step_python(scenario, calls: int = 200_000) -> float:
     return statistics.median(times)
 
 
+def c_abi_step(rounds: int) -> dict:
+    """`examples/c/bench_step.c` built against `target/release/libflexjoint.a` and run: the median
+    cost of one `flexjoint_controller_step` [ns] and `flexjoint_controller_footprint()`."""
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexjoint-c"], cwd=ROOT, check=True)
+    lib = ROOT / "target/release/libflexjoint.a"
+    exe = ROOT / "target/c/bench_step"
+    exe.parent.mkdir(parents=True, exist_ok=True)
+    cc = os.environ.get("CC", "cc")
+    subprocess.run([cc, "-std=c99", "-O2", f"-I{ROOT / 'crates/flexjoint-c/include'}", str(ROOT / "examples/c/bench_step.c"),
+                    str(lib), "-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc", "-o", str(exe)], check=True)
+    out = subprocess.run([str(exe), str(SCENARIO), str(rounds)], check=True, capture_output=True, text=True).stdout
+    result = json.loads(out.strip().splitlines()[-1])
+    result["lib_bytes"] = lib.stat().st_size
+    return result
+
+
 def batch(threads: int, n: int) -> dict:
     out = subprocess.run([sys.executable, "-c", BATCH_CHILD, str(threads), str(n), str(SCENARIO)],
                          cwd=ROOT, check=True, capture_output=True, text=True).stdout
@@ -148,6 +167,14 @@ def main() -> None:
     row("flexjoint.simulate (Python API, result arrays)", f"{wall * 1e3:.2f} ms/run", wall / steps, "target < 30 ms/run")
     row("controller step alone (Rust)", f"{rust['controller_step_ns']:.1f} ns", rust["controller_step_ns"] * 1e-9,
         "no plant; target <= 100 ns")
+    c_step = c_abi_step(rounds)
+    row("one step through the C ABI (from C)", f"{c_step['c_abi_step_ns']:.1f} ns", c_step["c_abi_step_ns"] * 1e-9,
+        f"target <= 30 ns; {c_step['c_abi_step_ns'] / rust['controller_step_ns']:.2f}x the Rust step above "
+        "(the ABI steps the guarded controller: time, measurement and signal checks)")
+    rows.append(("C ABI: static library, controller footprint",
+                 f"{c_step['lib_bytes'] / 2**20:.1f} MiB, {c_step['footprint_bytes']} B", None,
+                 "libflexjoint.a as built (Rust std included; a linked program keeps what it uses: docs/deploy.md); "
+                 "flexjoint_controller_footprint(), the bytes one handle owns"))
     py_step = controller_step_python(scenario)
     row("flexjoint.Controller.step from Python", f"{py_step * 1e6:.2f} us/call", py_step, "per call, no plant")
 
