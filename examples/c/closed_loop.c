@@ -115,6 +115,7 @@ int main(int argc, char **argv) {
     }
     fclose(csv);
     flexjoint_controller_free(controller);
-    printf("flexjoint %s: %ld periods, q(T) = %.6f rad\n", flexjoint_version(), steps, x[0]);
+    printf("flexjoint %s: %ld periods, q(T) = %.6f rad; controller footprint %zu bytes\n", flexjoint_version(), steps,
+           x[0], flexjoint_controller_footprint());
     return bad;
 }
