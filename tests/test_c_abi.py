@@ -114,3 +114,26 @@ def test_c_abi_names_the_key_of_bad_input(lib):
     assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
     assert error.value.decode() == "controller.idapbc.Kf: missing"
     assert lib.flexjoint_version().decode() == flexjoint.__version__
+
+
+@pytest.mark.parametrize("policy", ["hold", "zero", "ramp"])
+def test_c_abi_faults_follow_the_scenarios_safety_table_as_python_does(lib, policy):
+    scenario = load_scenario(SCENARIO).with_values({"safety.policy": policy, "safety.tau_rate_max": 2e5,
+                                                    "safety.max_q": 3.0})
+    error = ctypes.create_string_buffer(256)
+    handle = lib.flexjoint_controller_new(complete_toml(scenario).encode(), error, len(error))
+    assert handle, error.value.decode()
+    try:
+        ctrl = flexjoint.Controller(scenario)
+        out = Output()
+        for k in range(400):
+            t = k * 1e-4
+            # good, then a reading beyond max_q (a bad measurement), then latched
+            x = (0.5 if k < 300 else 4.0, 0.1, 0.6, -0.2)
+            tau_m = ctrl.step(t, *x)
+            assert lib.flexjoint_controller_step(handle, t, *x, ctypes.byref(out), ctypes.sizeof(out)) == 0
+            assert out.tau_m.hex() == tau_m.hex(), f"{policy} at k = {k}"
+            assert out.status == int(ctrl.last["status"])
+        assert out.status == 4  # latched
+    finally:
+        lib.flexjoint_controller_free(handle)

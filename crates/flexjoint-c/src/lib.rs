@@ -73,14 +73,14 @@ impl FlexjointOutput {
     }
 }
 
-/// The controller behind a handle: the core's [`GuardedController`] with the default checks
-/// ([`GuardParams::DEFAULT`]: the zero-torque policy, |x_i| <= 1e3, t advancing by Ts within
-/// half a period, no output limits), its status passed through as [`FlexjointStatus`].
+/// The controller behind a handle: the core's [`GuardedController`] with the checks of the
+/// scenario's `[safety]` table and the output limit `actuator.tau_max` (the defaults of
+/// [`GuardParams::DEFAULT`] without the table), its status passed through as [`FlexjointStatus`].
 struct Engine(GuardedController);
 
 impl Engine {
-    fn new(config: &ControllerConfig) -> Result<Self, ConfigError> {
-        GuardedController::new(config, &GuardParams::DEFAULT).map(Engine)
+    fn new(config: &ControllerConfig, guard: &GuardParams) -> Result<Self, ConfigError> {
+        GuardedController::new(config, guard).map(Engine)
     }
     #[inline(always)]
     fn step(&mut self, t: f64, x: &[f64; 4]) -> (ControlOutput, u32) {
@@ -141,8 +141,8 @@ fn create(scenario_toml: *const c_char) -> Result<Box<FlexjointController>, Stri
         return Err("scenario_toml: null pointer".into());
     }
     let text = unsafe { CStr::from_ptr(scenario_toml) }.to_str().map_err(|e| format!("scenario TOML: not UTF-8 ({e})"))?;
-    let config = scenario::controller_config(text)?;
-    let engine = Engine::new(&config).map_err(|e| e.to_string())?;
+    let (config, guard) = scenario::controller_config(text)?;
+    let engine = Engine::new(&config, &guard).map_err(|e| e.to_string())?;
     Ok(Box::new(FlexjointController { engine }))
 }
 
@@ -332,7 +332,7 @@ mod tests {
     fn step_is_the_core_controller_bit_for_bit() {
         let (h, msg) = new(SCENARIO);
         assert!(!h.is_null(), "{msg}");
-        let mut reference = Controller::new(&scenario::controller_config(SCENARIO).unwrap()).unwrap();
+        let mut reference = Controller::new(&scenario::controller_config(SCENARIO).unwrap().0).unwrap();
         let mut paper = Controller::new(&ControllerConfig::paper_proposed(1e-4)).unwrap();
         let mut out = FlexjointOutput::default();
         for k in 0..2000 {

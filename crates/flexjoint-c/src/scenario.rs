@@ -7,11 +7,12 @@
 //! the controller reads must be in the file (as `Scenario.to_toml_dict` writes it), except the
 //! signal terms' `omega`, `phase`, `t0` and `duration` (0 when left out, as in Python), the
 //! model's keys (the plant's when left out, then the `paper` preset's) and `actuator.tau_max`
-//! (no limit when left out). A key the scenario schema does not know, in a table the controller
+//! (no limit when left out), and the `[safety]` table (the defaults when the whole table is left
+//! out; every key but `tau_rate_max` when it is there). A key the scenario schema does not know, in a table the controller
 //! reads, is an error.
 
 use flexjoint_core::spec::{self, KeyValues};
-use flexjoint_core::{ControllerConfig, PlantParams};
+use flexjoint_core::{ControllerConfig, GuardParams, PlantParams};
 use toml::{Table, Value};
 
 /// A TOML table as the core's key-value view.
@@ -63,6 +64,20 @@ impl<'a> KeyValues for TomlView<'a> {
             v => Err(format!("{path}.{key}: expected a string, got {}", type_name(v))),
         }
     }
+    fn numbers(&self, key: &str, path: &str) -> Result<Vec<f64>, String> {
+        match self.get(key, path)? {
+            Value::Array(items) => items
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::Float(x) => Ok(*x),
+                    Value::Integer(n) => Ok(*n as f64),
+                    v => Err(format!("{path}.{key}[{i}]: expected a number, got {}", type_name(v))),
+                })
+                .collect(),
+            v => Err(format!("{path}.{key}: expected a list of numbers, got {}", type_name(v))),
+        }
+    }
     fn table(&self, key: &str, path: &str) -> Result<Option<Self>, String> {
         match self.0.get(key) {
             None => Ok(None),
@@ -98,6 +113,7 @@ const SCHEMA: &[(&str, &[&str])] = &[
     ("sensor", &["noise_q", "noise_dq", "noise_th", "noise_dth", "counts_per_rev", "delay", "seed"]),
     ("friction", &["viscous", "coulomb", "speed"]),
     ("actuator", &["tau_max", "reference_rate"]),
+    ("safety", &["policy", "max_q", "max_dq", "max_th", "max_dth", "time_tolerance", "tau_rate_max"]),
     ("montecarlo", &["vary", "error_bound", "worst"]),
     ("controller", &["B0", "gravity_ff", "link", "dob", "idapbc", "ismc"]),
     ("controller.link", &["kp", "kd"]),
@@ -107,7 +123,7 @@ const SCHEMA: &[(&str, &[&str])] = &[
 ];
 
 const TABLES: &[&str] =
-    &["plant", "model", "sim", "initial", "reference", "disturbance", "mismatch", "sensor", "friction", "actuator", "montecarlo", "controller"];
+    &["plant", "model", "sim", "initial", "reference", "disturbance", "mismatch", "sensor", "friction", "actuator", "safety", "montecarlo", "controller"];
 
 const TERM_KEYS: &[&str] = &["kind", "amplitude", "omega", "phase", "t0", "duration"];
 
@@ -205,6 +221,7 @@ pub fn core_tables(file: &Table) -> Result<Table, String> {
         Ok(t)
     };
     let (plant, model, sim, actuator, reference) = (table("plant")?, table("model")?, table("sim")?, table("actuator")?, table("reference")?);
+    let safety = table("safety")?;
     let c = table("controller")?;
     let part = |key: &str| -> Result<&Table, String> {
         let path = format!("controller.{key}");
@@ -261,13 +278,34 @@ pub fn core_tables(file: &Table) -> Result<Table, String> {
     }
     copy(actuator, &mut cc, &["tau_max", "reference_rate"]);
     core.insert("controller".into(), Value::Table(cc));
+    // The fault-safe step's checks: the table as given, every key set; the defaults of
+    // flexjoint.scenario (GuardParams::DEFAULT) when the file has no [safety] table.
+    let mut core_safety = Table::new();
+    if file.contains_key("safety") {
+        let mut max = Vec::with_capacity(4);
+        for key in ["max_q", "max_dq", "max_th", "max_dth"] {
+            max.push(required(safety, key, "safety")?.clone());
+        }
+        core_safety.insert("policy".into(), required(safety, "policy", "safety")?.clone());
+        core_safety.insert("max_abs_state".into(), Value::Array(max));
+        core_safety.insert("time_tolerance".into(), required(safety, "time_tolerance", "safety")?.clone());
+        copy(safety, &mut core_safety, &["tau_rate_max"]);
+    } else {
+        let d = flexjoint_core::GuardParams::DEFAULT;
+        core_safety.insert("policy".into(), Value::String("zero".into()));
+        core_safety.insert("max_abs_state".into(), Value::Array(d.max_abs_state.iter().map(|&x| Value::Float(x)).collect()));
+        core_safety.insert("time_tolerance".into(), Value::Float(d.time_tolerance));
+    }
+    core.insert("safety".into(), Value::Table(core_safety));
     core.insert("reference".into(), terms(required(reference, "q_d", "reference")?, "reference.q_d", "step")?);
     Ok(core)
 }
 
-/// The controller configuration of a scenario given as TOML text; the error names the key.
-pub fn controller_config(text: &str) -> Result<ControllerConfig, String> {
+/// The controller configuration and the fault-safe step's checks of a scenario given as TOML
+/// text; the error names the key.
+pub fn controller_config(text: &str) -> Result<(ControllerConfig, GuardParams), String> {
     let file: Table = text.parse().map_err(|e: toml::de::Error| format!("scenario TOML: {}", e.message()))?;
     let core = core_tables(&file)?;
-    spec::controller_config(&TomlView(&core))
+    let view = TomlView(&core);
+    Ok((spec::controller_config(&view)?, spec::guard_params(&view)?))
 }

@@ -1,9 +1,9 @@
 //! The one reader of a controller's keys: [`controller_config`] builds a [`ControllerConfig`]
 //! from the flat scenario tables that `flexjoint.scenario.Scenario.to_core` produces, through a
-//! small key-value view ([`KeyValues`]). The Python bindings implement the view for a `dict`,
+//! small key-value view ([`KeyValues`]); [`guard_params`] the checks of the fault-safe step. The Python bindings implement the view for a `dict`,
 //! the C ABI for a TOML table; both read the same keys with the same messages.
 
-use crate::control::{DobInput, DobParams, IsmcParams, LinkPd, MotorLaw, Switching};
+use crate::control::{DobInput, DobParams, FaultPolicy, GuardParams, IsmcParams, LinkPd, MotorLaw, Switching};
 use crate::error::ConfigError;
 use crate::signal::{Signal, Term, TermKind};
 use crate::{ControllerConfig, PlantParams};
@@ -22,6 +22,8 @@ pub trait KeyValues: Sized {
     fn count(&self, key: &str, path: &str) -> Result<usize, Self::Error>;
     fn flag(&self, key: &str, path: &str) -> Result<bool, Self::Error>;
     fn text(&self, key: &str, path: &str) -> Result<String, Self::Error>;
+    /// A list of real numbers.
+    fn numbers(&self, key: &str, path: &str) -> Result<Vec<f64>, Self::Error>;
     /// A sub-table; `None` when it is absent or none.
     fn table(&self, key: &str, path: &str) -> Result<Option<Self>, Self::Error>;
     /// A list of tables (the terms of a signal).
@@ -133,5 +135,29 @@ pub fn controller_config<K: KeyValues>(root: &K) -> Result<ControllerConfig, K::
         ismc: ismc_params(&c)?,
         tau_max: c.optional_number("tau_max", "actuator")?,
         reference_rate: c.number("reference_rate", "actuator")?,
+    })
+}
+
+/// The checks and limits of the fault-safe per-step controller: the `safety` table (as
+/// `Scenario.to_core` writes it), with the output limit `actuator.tau_max`.
+pub fn guard_params<K: KeyValues>(root: &K) -> Result<GuardParams, K::Error> {
+    let s = required_table(root, "safety", "scenario")?;
+    let c = required_table(root, "controller", "scenario")?;
+    let policy = s.text("policy", "safety")?;
+    let policy = match policy.as_str() {
+        "hold" => FaultPolicy::Hold,
+        "zero" => FaultPolicy::Zero,
+        "ramp" => FaultPolicy::Ramp,
+        other => return Err(K::error(format!("safety.policy = {other:?}: allowed values are hold, zero, ramp"))),
+    };
+    let max = s.numbers("max_abs_state", "safety")?;
+    let max_abs_state: [f64; 4] =
+        max.try_into().map_err(|_| K::error("safety.max_abs_state: expected 4 values (q, dq, th, dth)".into()))?;
+    Ok(GuardParams {
+        policy,
+        max_abs_state,
+        time_tolerance: s.number("time_tolerance", "safety")?,
+        tau_max: c.optional_number("tau_max", "actuator")?,
+        tau_rate_max: s.optional_number("tau_rate_max", "safety")?,
     })
 }

@@ -6,7 +6,7 @@ use flexjoint_core::batch::RunSpec;
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sensor::SensorParams;
 use flexjoint_core::spec::{self, KeyValues};
-use flexjoint_core::{ConfigError, Disturbances, SimConfig};
+use flexjoint_core::{ConfigError, Disturbances, GuardParams, SimConfig};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -72,6 +72,9 @@ impl<'py> KeyValues for Dict<'py> {
     fn text(&self, key: &str, path: &str) -> PyResult<String> {
         item(&self.0, key, path)
     }
+    fn numbers(&self, key: &str, path: &str) -> PyResult<Vec<f64>> {
+        item(&self.0, key, path)
+    }
     fn table(&self, key: &str, path: &str) -> PyResult<Option<Self>> {
         Ok(table(&self.0, key, path)?.map(Dict))
     }
@@ -127,4 +130,10 @@ pub fn realism(dict: &Bound<PyDict>) -> PyResult<(SensorParams, Option<Friction>
         ),
     };
     Ok((sensor, friction))
+}
+
+/// The checks and limits of the fault-safe per-step controller: the scenario's `safety` table
+/// (validated by `flexjoint.scenario`), with the output limit `actuator.tau_max`.
+pub fn guard_params(dict: &Bound<PyDict>) -> PyResult<GuardParams> {
+    spec::guard_params(&Dict(dict.clone()))
 }

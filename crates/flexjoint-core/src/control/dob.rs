@@ -40,9 +40,9 @@ pub struct Dob {
     started: bool,
 }
 
-/// The DOB's state alone: what a step changes (see [`Dob::state`]).
+/// The part of a [`Dob`] its step changes (the designed filters left out).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DobState {
+pub(crate) struct DobState {
     q_state: FilterState,
     q_gn_inv_state: FilterState,
     started: bool,
@@ -83,23 +83,22 @@ impl Dob {
         (&self.q, &self.q_gn_inv)
     }
 
-    /// The block's state alone (both filters' states), without the designed filters.
-    #[inline(always)]
-    pub fn state(&self) -> DobState {
-        DobState { q_state: self.q_state, q_gn_inv_state: self.q_gn_inv_state, started: self.started }
-    }
-
-    /// Back to a state taken by [`Dob::state`].
-    #[inline(always)]
-    pub fn restore(&mut self, state: &DobState) {
-        self.q_state = state.q_state;
-        self.q_gn_inv_state = state.q_gn_inv_state;
-        self.started = state.started;
-    }
-
     /// Forgets the filter history; the next step starts both filters at rest at the measured q.
     pub fn reset(&mut self) {
         self.started = false;
+    }
+
+    /// What a step changes: the filter states and whether they have started.
+    #[inline(always)]
+    pub(crate) fn state(&self) -> DobState {
+        DobState { q_state: self.q_state, q_gn_inv_state: self.q_gn_inv_state, started: self.started }
+    }
+
+    /// Back to a [`Dob::state`] taken earlier.
+    pub(crate) fn restore(&mut self, state: &DobState) {
+        self.q_state = state.q_state;
+        self.q_gn_inv_state = state.q_gn_inv_state;
+        self.started = state.started;
     }
 
     /// One period: returns (th_d, dhat) for the link command `th_c` and measured `q`, `th`.

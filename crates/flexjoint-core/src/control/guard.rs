@@ -183,9 +183,10 @@ impl GuardedController {
         if !self.measurement_ok(x) {
             return self.fault(FaultStatus::BadMeasurement);
         }
-        // Stepped in place, rolled back on a bad signal from a copy of the block states (not of
-        // the whole controller: its designed filters are most of its bytes and never change).
-        let before = self.inner.state();
+        // Stepped in place, rolled back on a bad signal to a copy of the block states taken
+        // before: the states only, not the whole controller (its designed filters and reference
+        // are most of its size, and copying them doubled the step's time; docs/deploy_faults.md).
+        let before = self.inner.states();
         let out = self.inner.step(t, x);
         if !finite_output(&out) {
             self.inner.restore(&before);

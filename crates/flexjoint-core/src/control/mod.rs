@@ -23,7 +23,7 @@ pub mod link_pd;
 pub mod saturation;
 
 pub use conditioned_reference::ConditionedReference;
-pub use dob::{Dob, DobInput, DobParams, DobState};
+pub use dob::{Dob, DobInput, DobParams};
 pub use gravity_ff::GravityFeedForward;
 pub use guard::{FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput};
 pub use idapbc::{IdaPbc, MotorLaw};
@@ -106,6 +106,15 @@ pub struct ControlOutput {
     pub dhat: f64,
 }
 
+/// The block states of a [`Controller`], without the parameters (about 200 bytes of the
+/// controller's 1920): what one step changes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct BlockStates {
+    dob: Option<dob::DobState>,
+    ismc: Option<Ismc>,
+    conditioned: ConditionedReference,
+}
+
 /// The composite controller: the blocks a [`ControllerConfig`] selects, with their states.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
@@ -118,14 +127,6 @@ pub struct Controller {
     ismc: Option<Ismc>,
     inertia: InertiaReduction,
     saturation: Option<Saturation>,
-    conditioned: ConditionedReference,
-}
-
-/// The state of a [`Controller`] that its steps change, to roll a step back.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ControllerState {
-    dob: Option<DobState>,
-    ismc: Option<Ismc>,
     conditioned: ConditionedReference,
 }
 
@@ -172,21 +173,20 @@ impl Controller {
         self.conditioned.reset();
     }
 
-    /// What a step changes: the states of the DOB, the ISMC and the conditioned reference
-    /// (a few hundred bytes; the designed filters and the gains are left out).
+    /// What [`Controller::step`] changes (the block states, not their parameters): a small
+    /// copy that [`Controller::restore`] returns to, for a step to be undone.
     #[inline(always)]
-    pub fn state(&self) -> ControllerState {
-        ControllerState { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
+    pub(crate) fn states(&self) -> BlockStates {
+        BlockStates { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
     }
 
-    /// Back to a state taken by [`Controller::state`] of this controller.
-    #[inline(always)]
-    pub fn restore(&mut self, state: &ControllerState) {
-        if let (Some(dob), Some(s)) = (&mut self.dob, &state.dob) {
-            dob.restore(s);
+    /// Back to the block states of [`Controller::states`].
+    pub(crate) fn restore(&mut self, states: &BlockStates) {
+        if let (Some(dob), Some(state)) = (&mut self.dob, &states.dob) {
+            dob.restore(state);
         }
-        self.ismc = state.ismc;
-        self.conditioned = state.conditioned;
+        self.ismc = states.ismc;
+        self.conditioned = states.conditioned;
     }
 
     /// The DOB block, if this composition has one.
