@@ -106,6 +106,8 @@ class FaultStatus(enum.IntEnum):
 
 
 _STATE_ARGS = ("q", "dq", "th", "dth")
+#: Types taken as they are (``type(True)`` is bool, which is not among them).
+_PLAIN = (float, int)
 
 
 def _real(name: str, value: Any) -> float:
@@ -167,6 +169,10 @@ class Controller:
         (Python's or numpy's); anything else raises TypeError naming the argument. A fault
         (:attr:`status`) returns the torque of ``safety.policy``.
         """
+        if x is None and type(t) in _PLAIN and type(q) in _PLAIN and type(dq) in _PLAIN and type(th) in _PLAIN \
+                and type(dth) in _PLAIN:
+            # Plain Python numbers, the usual call: no ABC checks (they cost ~10x the step itself).
+            return self._core.step(float(t), float(q), float(dq), float(th), float(dth))
         t = _real("t", t)
         if x is None and dq is None and th is None and dth is None and q is not None and not isinstance(q, numbers.Real):
             x = q
