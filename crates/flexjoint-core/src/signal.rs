@@ -73,19 +73,6 @@ impl Term {
         }
     }
 
-    /// (value, derivative) at `t` with one dispatch on the kind: each the same arithmetic as
-    /// [`Term::value`] and [`Term::derivative`].
-    #[inline(always)]
-    fn value_and_derivative(&self, t: f64) -> (f64, f64) {
-        match self.kind {
-            TermKind::Constant => (self.amplitude, 0.0),
-            TermKind::Step => (if t >= self.t0 { self.amplitude } else { 0.0 }, 0.0),
-            TermKind::Sine if t >= self.t0 => (self.value(t), self.derivative(t)),
-            TermKind::Sine => (0.0, 0.0),
-            TermKind::Quintic => (self.value(t), self.derivative(t)),
-        }
-    }
-
     /// Time derivative, with the step's impulse left out (a reference step has q_d' = 0).
     #[inline(always)]
     fn derivative(&self, t: f64) -> f64 {
@@ -157,16 +144,6 @@ impl Signal {
             return self.terms[0].value(t);
         }
         self.terms().iter().fold(-0.0, |sum, term| sum + term.value(t))
-    }
-
-    /// ([`Signal::value`], [`Signal::derivative`]) at `t`, bit for bit; one dispatch on the kind
-    /// of the usual single term (what the controller's step reads of its reference).
-    #[inline(always)]
-    pub fn value_and_derivative(&self, t: f64) -> (f64, f64) {
-        if self.len == 1 {
-            return self.terms[0].value_and_derivative(t);
-        }
-        (self.value(t), self.derivative(t))
     }
 
     /// Time derivative at `t` (steps contribute 0), summed as [`Signal::value`].

@@ -211,7 +211,8 @@ impl Controller {
     #[inline(always)]
     pub fn step(&mut self, t: f64, x: &Measurement) -> ControlOutput {
         let [q, dq, th, dth] = *x;
-        let (q_d, dq_d) = self.reference.value_and_derivative(t);
+        let q_d = self.reference.value(t);
+        let dq_d = self.reference.derivative(t);
         let tau = self.model.joint_torque(x);
         // Under an actuator limit the link law works from the realisable reference (T-eq. 50),
         // which is q_d itself until the limit clips.
