@@ -16,6 +16,7 @@ import csv
 import ctypes
 import math
 import subprocess
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -80,13 +81,22 @@ def complete_toml(scenario) -> str:
     return tomli_w.dumps(raw)
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "scenarios/paper").glob("*.toml")), ids=lambda p: p.stem)
-def test_c_abi_reads_every_paper_scenario_as_python_does(lib, path):
-    scenario = load_scenario(path)
+@contextmanager
+def c_controller(lib, scenario):
+    """A controller created through the C ABI from ``scenario`` written complete; freed after."""
     error = ctypes.create_string_buffer(256)
     handle = lib.flexjoint_controller_new(complete_toml(scenario).encode(), error, len(error))
     assert handle, error.value.decode()
     try:
+        yield handle
+    finally:
+        lib.flexjoint_controller_free(handle)
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios/paper").glob("*.toml")), ids=lambda p: p.stem)
+def test_c_abi_reads_every_paper_scenario_as_python_does(lib, path):
+    scenario = load_scenario(path)
+    with c_controller(lib, scenario) as handle:
         ctrl = flexjoint.Controller(scenario)
         out = Output()
         for k in range(3000):
@@ -98,8 +108,6 @@ def test_c_abi_reads_every_paper_scenario_as_python_does(lib, path):
             assert out.tau_m.hex() == tau_m.hex(), f"{path.stem} at t = {t}"
             last = ctrl.last
             assert all(getattr(out, k).hex() == float(last[k]).hex() for k in SIGNALS)
-    finally:
-        lib.flexjoint_controller_free(handle)
 
 
 def test_c_abi_names_the_key_of_bad_input(lib):
@@ -120,10 +128,7 @@ def test_c_abi_names_the_key_of_bad_input(lib):
 def test_c_abi_faults_follow_the_scenarios_safety_table_as_python_does(lib, policy):
     scenario = load_scenario(SCENARIO).with_values({"safety.policy": policy, "safety.tau_rate_max": 2e5,
                                                     "safety.max_q": 3.0})
-    error = ctypes.create_string_buffer(256)
-    handle = lib.flexjoint_controller_new(complete_toml(scenario).encode(), error, len(error))
-    assert handle, error.value.decode()
-    try:
+    with c_controller(lib, scenario) as handle:
         ctrl = flexjoint.Controller(scenario)
         out = Output()
         for k in range(400):
@@ -135,5 +140,3 @@ def test_c_abi_faults_follow_the_scenarios_safety_table_as_python_does(lib, poli
             assert out.tau_m.hex() == tau_m.hex(), f"{policy} at k = {k}"
             assert out.status == int(ctrl.last["status"])
         assert out.status == 4  # latched
-    finally:
-        lib.flexjoint_controller_free(handle)

@@ -65,10 +65,37 @@ def test_unknown_free_key_is_refused():
         tuning.Problem(s, tuning.Settings(free=("controller.idapbc.Kp",)))
 
 
-def test_search_is_seeded_and_improves_on_the_start():
+def test_search_is_seeded_and_its_scores_are_the_judgement():
     s = fj.load_scenario(ROOT / "scenarios" / "tuned" / "proposed_both.toml")
     settings = tuning.Settings(free=("controller.link.kp", "controller.dob.cutoff"), maxiter=3, popsize=4, seed=7)
     first, second = tuning.search(s, settings), tuning.search(s, settings)
     assert [c.values for c in first.candidates] == [c.values for c in second.candidates]
-    start = tuning.Problem(s, settings).judge({k: s.get(k) for k in settings.free})[0]
-    assert first.candidates[0].score <= start
+    # Each candidate's score is what judging its gains afresh gives, best first.
+    fresh = tuning.Problem(s, settings)
+    assert [c.score for c in first.candidates[:3]] == [fresh.judge(c.values)[0] for c in first.candidates[:3]]
+    assert [c.score for c in first.candidates] == sorted(c.score for c in first.candidates)
+
+
+def _short(x: float, digits: int) -> str:
+    """x as docs/tuning.md writes it: 3 significant digits, exponents without leading zeros."""
+    text = f"{x:.{digits}g}" if 1e-3 <= abs(x) < 1e4 else f"{x:.{digits - 1}e}"
+    return text.replace("e-0", "e-").replace("e+0", "e")
+
+
+def test_the_tuned_table_of_the_docs_is_the_certificate():
+    # docs/tuning.md's table of the tuned presets is copied from scenarios/tuned/certificate.json;
+    # regenerating the presets without the docs fails here.
+    import json
+
+    cert = json.loads((ROOT / "scenarios" / "tuned" / "certificate.json").read_text())
+    docs = (ROOT / "docs" / "tuning.md").read_text()
+    g = cert["gains"]
+    assert f"| {_short(g['controller.idapbc.Kp_prime'], 4)}, {_short(g['controller.idapbc.Kd'], 3)}, " \
+           f"{_short(g['controller.idapbc.Kf'], 3)} |" in docs
+    assert f"| {_short(g['controller.link.kp'], 3)}, {_short(g['controller.link.kd'], 3)} s |" in docs
+    assert f"| {g['controller.dob.order']}, {g['controller.dob.cutoff']:.0f} rad/s |" in docs
+    nominal = cert["nominal"]["disk_margins"]
+    assert f"| {nominal['tau_m']['disk_margin']:.2f} / {nominal['th_d']['disk_margin']:.2f} |" in docs
+    corners = cert["corners"]
+    assert f"| {corners['min_disk_margin_tau_m']:.2f} / {corners['min_disk_margin_th_d']:.2f} |" in docs
+    assert f"p99 RMS e {_short(cert['montecarlo']['rms_e']['p99'], 2)} rad" in docs

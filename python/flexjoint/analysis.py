@@ -456,12 +456,14 @@ def predicted_error_amplitude(scenario: Scenario, sys: control.StateSpace | None
     Exact for one sine (or several at one frequency and phase); an upper bound otherwise.
     """
     sys = linearize(scenario) if sys is None else sys
-    total = 0.0
-    for key, inp in (("disturbance.tau_f", "tau_f"), ("disturbance.tau_ext", "tau_ext")):
-        for t in scenario.get(key):
-            if t["kind"] == "sine":
-                total += abs(t["amplitude"]) * abs(gain(sys, inp, "e", t["omega"]))
-    return total
+    return sum(amplitude * abs(gain(sys, inp, "e", omega)) for inp, amplitude, omega in sine_terms(scenario))
+
+
+def sine_terms(scenario: Scenario) -> list[tuple[str, float, float]]:
+    """(input, |amplitude|, omega) of every sine term of tau_f and tau_ext."""
+    return [(inp, abs(t["amplitude"]), t["omega"])
+            for key, inp in (("disturbance.tau_f", "tau_f"), ("disturbance.tau_ext", "tau_ext"))
+            for t in scenario.get(key) if t["kind"] == "sine"]
 
 
 def has_sine_disturbance(scenario: Scenario) -> bool:

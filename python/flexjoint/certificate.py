@@ -134,10 +134,10 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
                 + ("" if best.feasible else " (no candidate meets the constraints yet)"))
 
     search = tuning.search(scenario, settings, per_generation)
-    problem = search.extra["problem"]
+    problem = search.problem
     chosen = None
     for rank, candidate in enumerate([c for c in search.candidates if c.feasible][:settings.candidates]):
-        tuned = problem.candidate_scenario(candidate.values)
+        tuned = scenario.with_values(candidate.values)
         grid_ok, grid = _grid_passes(problem, candidate.values)
         nonlinear = _nonlinear(tuned, settings.box)
         say(f"candidate {rank + 1}: linear grid {'passes' if grid_ok else 'fails'}, nonlinear corners "
@@ -175,7 +175,7 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
         "search": {"optimiser": "scipy.optimize.differential_evolution", "seed": settings.seed,
                    "settings": settings.as_dict(), "evaluations": search.evaluations,
                    "generations": search.generations, "interrupted": search.interrupted,
-                   "bounds_log10": search.extra["bounds"]},
+                   "bounds_log10": problem.bounds()},
     }
     corners = [g for g in certificate["grid"] if set(g["factors"].values()) <= {1 - settings.box, 1 + settings.box}]
     certificate["corners"] = {"count": len(corners), "all_stable": all(g["spectral_radius"] < 1 for g in corners),

@@ -291,11 +291,17 @@ def report(all_runs: dict, verdicts: dict, figures: list[Path], study: dict | No
     return "\n".join(parts)
 
 
-def tuned_caption(tuned: Tuned) -> str:
-    """The line above the README's tuned figures."""
-    s = tuned.runs["proposed_both"].scenario
+def tuned_caption(tuned: Tuned, paper_rms_e: float | None = None) -> str:
+    """The line above the README's tuned figures, with the tuned proposed controller's error and
+    torque under both disturbances (and the paper's gains' error, where given)."""
+    run = tuned.runs["proposed_both"]
+    s, limit = run.scenario, limit_stats(run)
+    paper = f" (paper's gains: {paper_rms_e:.3g} rad)" if paper_rms_e is not None else ""
     return (f"The same figures for the tuned presets of `scenarios/{TUNED.name}/` "
-            f"(q_d: {reference_text(s)}; {limit_text(s)}):")
+            f"(q_d: {reference_text(s)}; {limit_text(s)}). With both disturbances the tuned proposed "
+            f"controller's RMS e over [{s.get('sim.metrics_from'):g}, {s.get('sim.T'):g}] s is "
+            f"{run.metrics()['rms_e']:.3g} rad{paper}, its peak |tau_m| {limit['peak_abs_tau_m']:.4g} N m, "
+            f"{limit['time_at_limit']:.3g} s at the limit:")
 
 
 def readme_block(verdicts: dict, figure_dir: str, tuned: Tuned | None = None) -> str:
@@ -304,8 +310,10 @@ def readme_block(verdicts: dict, figure_dir: str, tuned: Tuned | None = None) ->
     tuned = tuned or run_tuned()
     figs = " ".join(f"![{n}]({figure_dir}/{n}.png)" for n in plots.FIGURES)
     tuned_figs = " ".join(f"![{n} tuned]({figure_dir}/{TUNED.name}/{n}.png)" for n in plots.FIGURES)
+    c4 = next((v for v in verdicts.get("paper", []) if v.claim == "C4"), None)
+    caption = tuned_caption(tuned, c4.numbers.get("rms_e") if c4 else None)
     return "\n".join([README_BEGIN, verdict_table({**verdicts, "tuned": tuned.verdicts}), "", figs, "",
-                      tuned_caption(tuned), "", tuned_figs, README_END])
+                      caption, "", tuned_figs, README_END])
 
 
 def update_readme(readme: Path, block: str, begin: str = README_BEGIN, end: str = README_END) -> None:

@@ -24,12 +24,12 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.optimize
 
-from .analysis import _build, disturbance_frequencies
+from .analysis import _build, disturbance_frequencies, sine_terms
 from .scenario import LAW_KEYS, Scenario, ScenarioError
 
 #: The plant parameters of the box (physical, through ``mismatch.*``; the model stays nominal).
@@ -159,11 +159,9 @@ def disk_margin(loop_gain: np.ndarray) -> float:
 
 
 def sines(scenario: Scenario) -> list[tuple[str, float, float]]:
-    """(input, |amplitude|, omega) of every sine disturbance term."""
-    out = []
-    for key, inp in (("disturbance.tau_f", "tau_f"), ("disturbance.tau_ext", "tau_ext")):
-        out += [(inp, abs(t["amplitude"]), t["omega"]) for t in scenario.get(key) if t["kind"] == "sine"]
-    return out or [("tau_ext", 1.0, disturbance_frequencies(scenario)[0])]
+    """The sine disturbance terms the objective weighs (:func:`analysis.sine_terms`); without any,
+    a unit tau_ext at the default frequency."""
+    return sine_terms(scenario) or [("tau_ext", 1.0, disturbance_frequencies(scenario)[0])]
 
 
 def sensor_torque(feedthrough: np.ndarray, sensor: tuple) -> float:
@@ -217,7 +215,7 @@ class Search:
     generations: int
     interrupted: bool
     settings: Settings
-    extra: dict = field(default_factory=dict)
+    problem: "Problem"
 
 
 class Problem:
@@ -274,12 +272,9 @@ class Problem:
             x.append(c)
         return np.array(x)
 
-    def candidate_scenario(self, values: dict) -> Scenario:
-        return self.scenario.with_values(values)
-
     def judge(self, values: dict, grid: list[dict] | None = None) -> tuple[float, bool, float, list]:
         """(score, feasible, worst amplitude, checks per plant) of ``values`` over the corners (or ``grid``)."""
-        candidate = self.candidate_scenario(values)
+        candidate = self.scenario.with_values(values)
         worst, violation, checks = 0.0, 0.0, []
         for factors in grid or self.corners:
             check = linear_check(at_corner(candidate, factors), self.noise, self.frequencies)
@@ -337,6 +332,4 @@ def search(scenario: Scenario, settings: Settings, progress=None) -> Search:
         interrupted = True
     if not problem.best:
         raise KeyboardInterrupt("tune: interrupted before any candidate was judged")
-    return Search(problem.best, problem.evaluations, generation[0], interrupted, settings,
-                  {"free": problem.free, "bounds": problem.bounds(), "noise": list(problem.noise),
-                   "problem": problem})
+    return Search(problem.best, problem.evaluations, generation[0], interrupted, settings, problem)

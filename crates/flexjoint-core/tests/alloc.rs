@@ -2,45 +2,16 @@
 //! (per thread, so parallel tests do not disturb each other) sees no allocation while stepping.
 //! Construction (designing the DOB filters, reserving the trajectory log) may allocate.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 mod common;
+mod counting_alloc;
+
+use counting_alloc::allocations_in;
 
 use flexjoint_core::control::{IsmcParams, Switching};
 use flexjoint_core::sensor::{Sensor, SensorParams};
 use flexjoint_core::friction::Friction;
 use flexjoint_core::sim::{run_with, TrajectoryLog};
 use flexjoint_core::{run, Controller, ControllerConfig, Disturbances, FaultPolicy, GuardParams, GuardedController, Metrics, PlantParams, SimConfig};
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations_in(body: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.with(|n| n.get());
-    body();
-    ALLOCATIONS.with(|n| n.get()) - before
-}
 
 /// The paper's proposed controller (DOB + IDA-PBC eq. 27 + ISMC), q_d = 1 rad, with a torque limit.
 fn proposed(ts: f64, switching: Switching) -> ControllerConfig {
