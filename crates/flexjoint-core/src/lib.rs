@@ -18,6 +18,7 @@ pub mod error;
 pub mod filter;
 pub mod friction;
 pub mod integrate;
+pub mod lane;
 pub mod math;
 pub mod metrics;
 pub mod plant;

@@ -1,0 +1,335 @@
+//! The number type of one lane of the closed loop: `f64` for a single run, [`Wide<N>`] for N
+//! runs of a batch side by side.
+//!
+//! Every block, the plant, the integrator and the metrics are written once over [`Lane`]. Only
+//! operations that IEEE 754 rounds exactly (+, -, *, /, sqrt, comparisons, selections) are in
+//! the trait, and no fused multiply-add: one lane of a [`Wide`] computes exactly what `f64`
+//! computes, so a batch row equals its single run by construction. Transcendental functions
+//! are our own polynomials over these operations (`sin`, `cos`, `tanh`), the same arithmetic
+//! at every width and with and without `std`.
+//!
+//! Why our own small trait and not a crate: `wide` chooses AVX only at compile time and its
+//! transcendental functions are not the scalar ones; `pulp` dispatches at run time but through
+//! closures over its own `Simd` trait, which every block would have to be written against;
+//! simba's traits are large and evaluate transcendental functions lane by lane with the
+//! platform's `sin`. [`Wide`] is a plain array that LLVM turns into vector instructions; the
+//! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
+//! run time.
+
+use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
+
+/// A number type the loop can run on: one run (`f64`) or several side by side.
+pub trait Lane:
+    Copy
+    + core::fmt::Debug
+    + PartialEq
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + SubAssign
+    + MulAssign
+{
+    /// One truth value per lane.
+    type Mask: Copy + core::fmt::Debug + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
+    /// Number of runs side by side.
+    const WIDTH: usize;
+
+    /// Every lane `value`.
+    fn splat(value: f64) -> Self;
+    /// Lane i is `f(i)`.
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self;
+    /// The value of lane `i`.
+    fn lane(self, i: usize) -> f64;
+    /// Each lane through the scalar function `f` (for the rare lanes that leave the vector
+    /// path, e.g. huge sine arguments).
+    #[inline(always)]
+    fn map(self, mut f: impl FnMut(f64) -> f64) -> Self {
+        Self::from_fn(|i| f(self.lane(i)))
+    }
+
+    fn abs(self) -> Self;
+    fn sqrt(self) -> Self;
+    /// The smaller of two, lane by lane, as `f64::min` is for non-NaN values (`a < b ? a : b`).
+    #[inline(always)]
+    fn min(self, other: Self) -> Self {
+        Self::select(self.lt(other), self, other)
+    }
+    /// `a > b ? a : b`.
+    #[inline(always)]
+    fn max(self, other: Self) -> Self {
+        Self::select(self.gt(other), self, other)
+    }
+
+    fn lt(self, other: Self) -> Self::Mask;
+    fn le(self, other: Self) -> Self::Mask;
+    fn gt(self, other: Self) -> Self::Mask;
+    fn ge(self, other: Self) -> Self::Mask;
+    fn eq(self, other: Self) -> Self::Mask;
+    /// `mask ? a : b`, lane by lane.
+    fn select(mask: Self::Mask, a: Self, b: Self) -> Self;
+    /// True if any lane of `mask` is true.
+    fn any(mask: Self::Mask) -> bool;
+    /// True if every lane of `mask` is true.
+    fn all(mask: Self::Mask) -> bool;
+    /// The mask with every lane `value`.
+    fn mask_splat(value: bool) -> Self::Mask;
+    /// Lane i of `mask`.
+    fn mask_lane(mask: Self::Mask, i: usize) -> bool;
+}
+
+impl Lane for f64 {
+    type Mask = bool;
+    const WIDTH: usize = 1;
+
+    #[inline(always)]
+    fn splat(value: f64) -> Self {
+        value
+    }
+    #[inline(always)]
+    fn from_fn(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn lane(self, _i: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::from_bits(self.to_bits() & !(1u64 << 63))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        crate::math::sqrt(self)
+    }
+    #[inline(always)]
+    fn lt(self, other: Self) -> bool {
+        self < other
+    }
+    #[inline(always)]
+    fn le(self, other: Self) -> bool {
+        self <= other
+    }
+    #[inline(always)]
+    fn gt(self, other: Self) -> bool {
+        self > other
+    }
+    #[inline(always)]
+    fn ge(self, other: Self) -> bool {
+        self >= other
+    }
+    #[inline(always)]
+    fn eq(self, other: Self) -> bool {
+        self == other
+    }
+    #[inline(always)]
+    fn select(mask: bool, a: Self, b: Self) -> Self {
+        if mask {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn any(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn all(mask: bool) -> bool {
+        mask
+    }
+    #[inline(always)]
+    fn mask_splat(value: bool) -> bool {
+        value
+    }
+    #[inline(always)]
+    fn mask_lane(mask: bool, _i: usize) -> bool {
+        mask
+    }
+}
+
+/// N runs side by side: a plain array, 64-byte aligned, that LLVM vectorises.
+#[derive(Clone, Copy, PartialEq, Debug)]
+#[repr(C, align(64))]
+pub struct Wide<const N: usize>(pub [f64; N]);
+
+/// One truth value per lane of a [`Wide`].
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct WideMask<const N: usize>(pub [bool; N]);
+
+macro_rules! lanewise {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const N: usize> $trait for Wide<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut out = self.0;
+                for i in 0..N {
+                    out[i] = self.0[i] $op other.0[i];
+                }
+                Wide(out)
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+macro_rules! lanewise_assign {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const N: usize> $trait for Wide<N> {
+            #[inline(always)]
+            fn $method(&mut self, other: Self) {
+                for i in 0..N {
+                    self.0[i] $op other.0[i];
+                }
+            }
+        }
+    };
+}
+lanewise_assign!(AddAssign, add_assign, +=);
+lanewise_assign!(SubAssign, sub_assign, -=);
+lanewise_assign!(MulAssign, mul_assign, *=);
+
+impl<const N: usize> Neg for Wide<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Wide(self.0.map(|v| -v))
+    }
+}
+
+macro_rules! maskwise {
+    ($trait:ident, $method:ident, $op:tt) => {
+        impl<const N: usize> $trait for WideMask<N> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, other: Self) -> Self {
+                let mut out = self.0;
+                for i in 0..N {
+                    out[i] = self.0[i] $op other.0[i];
+                }
+                WideMask(out)
+            }
+        }
+    };
+}
+maskwise!(BitAnd, bitand, &);
+maskwise!(BitOr, bitor, |);
+
+impl<const N: usize> Not for WideMask<N> {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        WideMask(self.0.map(|m| !m))
+    }
+}
+
+macro_rules! compare {
+    ($method:ident, $op:tt) => {
+        #[inline(always)]
+        fn $method(self, other: Self) -> WideMask<N> {
+            let mut out = [false; N];
+            for i in 0..N {
+                out[i] = self.0[i] $op other.0[i];
+            }
+            WideMask(out)
+        }
+    };
+}
+
+impl<const N: usize> Lane for Wide<N> {
+    type Mask = WideMask<N>;
+    const WIDTH: usize = N;
+
+    #[inline(always)]
+    fn splat(value: f64) -> Self {
+        Wide([value; N])
+    }
+    #[inline(always)]
+    fn from_fn(f: impl FnMut(usize) -> f64) -> Self {
+        Wide(core::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn lane(self, i: usize) -> f64 {
+        self.0[i]
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Wide(self.0.map(Lane::abs))
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Wide(self.0.map(Lane::sqrt))
+    }
+    compare!(lt, <);
+    compare!(le, <=);
+    compare!(gt, >);
+    compare!(ge, >=);
+    compare!(eq, ==);
+    #[inline(always)]
+    fn select(mask: WideMask<N>, a: Self, b: Self) -> Self {
+        let mut out = b.0;
+        for i in 0..N {
+            if mask.0[i] {
+                out[i] = a.0[i];
+            }
+        }
+        Wide(out)
+    }
+    #[inline(always)]
+    fn any(mask: WideMask<N>) -> bool {
+        mask.0.iter().fold(false, |acc, &m| acc | m)
+    }
+    #[inline(always)]
+    fn all(mask: WideMask<N>) -> bool {
+        mask.0.iter().fold(true, |acc, &m| acc & m)
+    }
+    #[inline(always)]
+    fn mask_splat(value: bool) -> WideMask<N> {
+        WideMask([value; N])
+    }
+    #[inline(always)]
+    fn mask_lane(mask: WideMask<N>, i: usize) -> bool {
+        mask.0[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wide(v: [f64; 4]) -> Wide<4> {
+        Wide(v)
+    }
+
+    #[test]
+    fn each_lane_of_a_wide_is_the_scalar_operation() {
+        let a = [1.5, -2.25, 1e-300, f64::INFINITY];
+        let b = [3.0, 7.0, -1e300, 2.0];
+        let (wa, wb) = (wide(a), wide(b));
+        for i in 0..4 {
+            assert_eq!((wa + wb).lane(i).to_bits(), (a[i] + b[i]).to_bits());
+            assert_eq!((wa - wb).lane(i).to_bits(), (a[i] - b[i]).to_bits());
+            assert_eq!((wa * wb).lane(i).to_bits(), (a[i] * b[i]).to_bits());
+            assert_eq!((wa / wb).lane(i).to_bits(), (a[i] / b[i]).to_bits());
+            assert_eq!((-wa).lane(i).to_bits(), (-a[i]).to_bits());
+            assert_eq!(wa.sqrt().lane(i).to_bits(), Lane::sqrt(a[i]).to_bits());
+            assert_eq!(wa.abs().lane(i), a[i].abs());
+            assert_eq!(Wide::<4>::mask_lane(wa.lt(wb), i), a[i] < b[i]);
+            assert_eq!(Wide::select(wa.lt(wb), wa, wb).lane(i), if a[i] < b[i] { a[i] } else { b[i] });
+        }
+        assert!(Wide::<4>::any(wa.lt(wb)) && !Wide::<4>::all(wa.lt(wb)));
+    }
+
+    #[test]
+    fn a_nan_compares_false_in_every_lane() {
+        let nan = Wide::<4>::splat(f64::NAN);
+        assert!(!Wide::<4>::any(nan.le(Wide::splat(1.0))));
+        assert!(Wide::<4>::all(!nan.le(Wide::splat(1.0))));
+    }
+}
