@@ -22,6 +22,7 @@ pub mod lane;
 pub mod math;
 pub mod metrics;
 pub mod plant;
+pub mod run_spec;
 pub mod sensor;
 pub mod signal;
 pub mod sim;
