@@ -4,14 +4,13 @@
 //! Runs are built on demand from the source, so the memory a batch needs per run is its row and
 //! whatever the source keeps (for overrides: one value per overridden parameter).
 //!
-//! Runs are stepped in lock-step blocks of up to [`LANES`] runs that share their time grid (Ts,
-//! substeps, horizon) and the sine arguments of their disturbances (omega, phase and t0 of every
-//! sine term; amplitudes, constants and steps may differ). Within a block each distinct sine is
-//! evaluated once per RK4 stage time and shared by every run of the block (T-eq. 19). Every
-//! run performs exactly the floating-point operations of [`crate::sim::run`] with a [`Metrics`]
-//! recorder, in the same order, so a row is bit-identical to the single run's metrics, whatever
-//! the block it landed in and whatever the number of threads (blocks are fixed by run index,
-//! not by thread).
+//! Runs are taken in blocks of [`LANES`] consecutive runs; within a block, runs of one
+//! composition (the same blocks and kinds of terms, the same time grid; any parameter values)
+//! step [`WIDTH`] side by side through the one closed loop of [`crate::sim::advance`], on
+//! [`Wide`] lanes. Each lane computes exactly what the single run computes, since the loop is
+//! the same code and a lane's operations are the scalar ones, so a row equals the single run's
+//! metrics bit for bit by construction, whatever the block and the number of threads. A run
+//! that diverges stops being recorded (its lane is masked) while the others go on.
 //!
 //! With the `parallel` feature, [`run_batch`] spreads the blocks over a rayon thread pool.
 
@@ -20,25 +19,22 @@ extern crate alloc;
 use alloc::vec::Vec;
 use core::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-use crate::control::Controller;
+use crate::control::{ControllerModel, ControllerShape};
+use crate::disturbance::{SharedSines, SinesShape};
 use crate::error::ConfigError;
-use crate::friction::{Friction, NoFriction};
-use crate::sensor::{Sense, Sensor};
-use crate::integrate::stage_times;
+use crate::friction::{Friction, MotorFriction, NoFriction};
+use crate::lane::{Lane, Wide, WideMask};
 use crate::metrics::{Metrics, MetricsSummary};
-use crate::plant::PlantParams;
-use crate::disturbance::SharedSines;
-use crate::sim::{Divergence, Recorder, Sample, SimConfig};
+use crate::plant::{PlantParams, States};
+use crate::sensor::{Ideal, Sense, Sensor};
+use crate::sim::{advance, Data, Divergence, Model, Recorder, SimConfig};
 pub use crate::run_spec::{RunSource, RunSpec};
 pub use params::{Overrides, Param};
-use plant_lanes::PlantLanes;
 
 mod params;
-mod plant_lanes;
 
-/// Runs stepped together in one block. More runs side by side overlap more of their chains:
-/// one thread took 68, 58, 55 and 53 ns per scenario-step with blocks of 8, 16, 32 and 64
-/// (`flexjoint-bench 5 batch`).
+/// Runs handed to one thread at a time (a block, fixed by run index, so the rows do not depend
+/// on the threads); within a block, runs of one composition step [`WIDTH`] at a time.
 pub const LANES: usize = 64;
 
 /// How often (in control periods) a block looks at the cancel flag.
@@ -125,182 +121,244 @@ pub fn run_batch_threads(
     Ok(())
 }
 
-/// One run of a block: its parameters, controller, state and accumulators.
-struct Lane {
-    plant: PlantParams,
-    controller: Controller,
-    sim: SimConfig,
-    disturbances: SharedSines,
-    sensor: Option<alloc::boxed::Box<Sensor>>,
-    friction: Option<Friction>,
-    metrics: Metrics,
-    row: usize,
-    alive: bool,
-    /// Where the run stopped early and after how many periods.
-    stopped: Option<(Divergence, usize)>,
+/// Runs side by side in one kernel: eight lanes of f64, the width of an AVX-512 register and
+/// two AVX2 registers.
+pub const WIDTH: usize = 8;
+
+/// The number type of the batch's lanes.
+type W = Wide<WIDTH>;
+
+/// What must agree for runs to step side by side (their parameters may differ): the blocks of
+/// the controller and their kinds, the kinds of the disturbances' terms, the time grid, and
+/// whether there is a sensor model or friction.
+#[derive(Debug, Clone, PartialEq)]
+struct Composition {
+    controller: ControllerShape,
+    sines: SinesShape,
+    ts: u64,
+    substeps: usize,
+    steps: usize,
+    sensor: bool,
+    friction: bool,
 }
 
-/// What the runs of one lock-step group must share: the time grid and the sine arguments of
-/// their disturbances (the sines are evaluated once for the group).
-fn same_shape(a: &Lane, b: &Lane) -> bool {
-    a.sim.ts.to_bits() == b.sim.ts.to_bits()
-        && a.sim.substeps == b.sim.substeps
-        && a.sim.steps == b.sim.steps
-        && a.disturbances.same_sines(&b.disturbances)
+/// One run of a block, built: its scalar model, sensor and friction.
+struct Built {
+    row: usize,
+    plant: PlantParams,
+    controller: ControllerModel,
+    sim: SimConfig,
+    disturbances: SharedSines,
+    window_start: f64,
+    sensor: Option<Sensor>,
+    friction: Option<Friction>,
+}
+
+impl Built {
+    fn composition(&self) -> Composition {
+        Composition {
+            controller: self.controller.shape(),
+            sines: self.disturbances.shape(),
+            ts: self.sim.ts.to_bits(),
+            substeps: self.sim.substeps,
+            steps: self.sim.steps,
+            sensor: self.sensor.is_some(),
+            friction: self.friction.is_some(),
+        }
+    }
 }
 
 fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRow], control: &Control) {
     if control.cancel.load(Ordering::Relaxed) {
         return;
     }
-    let mut lanes: Vec<Lane> = Vec::with_capacity(rows.len());
+    let mut built: Vec<Built> = Vec::with_capacity(rows.len());
     for (offset, row) in rows.iter_mut().enumerate() {
         *row = RunRow::default();
         let Ok(spec) = source.spec(first + offset) else { continue };
         let Ok((plant, controller, sim)) = spec.build() else { continue };
         let Ok(sensor) = spec.sensor_model() else { continue };
-        lanes.push(Lane {
+        built.push(Built {
+            row: offset,
             plant,
-            controller,
+            controller: *controller.model(),
             sim,
             disturbances: SharedSines::new(&spec.disturbances),
-            sensor: sensor.map(alloc::boxed::Box::new),
+            window_start: spec.window_start,
+            sensor,
             friction: spec.friction_model(),
-            metrics: Metrics::new(spec.window_start, sim.ts),
-            row: offset,
-            alive: true,
-            stopped: None,
         });
     }
-    // Consecutive runs of the same shape step together.
-    let mut start = 0;
-    while start < lanes.len() {
-        let mut end = start + 1;
-        while end < lanes.len() && same_shape(&lanes[start], &lanes[end]) {
-            end += 1;
+    // Runs of one composition, in order of index, step WIDTH at a time.
+    let mut groups: Vec<(Composition, Vec<usize>)> = Vec::new();
+    for (i, run) in built.iter().enumerate() {
+        let composition = run.composition();
+        match groups.iter_mut().find(|(c, _)| *c == composition) {
+            Some((_, members)) => members.push(i),
+            None => groups.push((composition, alloc::vec![i])),
         }
-        let group = &mut lanes[start..end];
-        if run_group(group, control) {
-            for lane in group.iter() {
-                let row = &mut rows[lane.row];
-                row.metrics = lane.metrics.summary();
-                row.completed = true;
-                match lane.stopped {
-                    None => row.steps = lane.sim.steps,
-                    Some((divergence, steps)) => {
-                        row.steps = steps;
-                        row.divergence = Some(divergence);
-                    }
-                }
+    }
+    for (_, members) in &groups {
+        for chunk in members.chunks(WIDTH) {
+            let lanes: Vec<&Built> = chunk.iter().map(|&i| &built[i]).collect();
+            let Some(results) = run_lanes(&lanes, control) else { return };
+            for (run, result) in lanes.iter().zip(results) {
+                rows[run.row] = result;
             }
-            control.done.fetch_add(group.len(), Ordering::Relaxed);
+            control.done.fetch_add(chunk.len(), Ordering::Relaxed);
         }
-        start = end;
     }
 }
 
-const SIGNAL_NAMES: [&str; 5] = ["q", "dq", "th", "dth", "tau_m"];
-
-fn stop(lane: &mut Lane, t: f64, signal: usize, value: f64, steps: usize) {
-    lane.alive = false;
-    lane.stopped = Some((Divergence { t, signal: SIGNAL_NAMES[signal], value }, steps));
-}
-
-/// Runs a group of lanes of one shape to the end; false if cancelled.
-///
-/// Per period: each lane's controller and recorder; then the RK4 substeps of all lanes side by
-/// side ([`PlantLanes`]), so that the independent chains of different runs (sine, divisions)
-/// overlap in the processor. Each lane performs exactly the operations of `sim::run_with`, in
-/// the same order.
-// Inlined into its block, wherever it is compiled: the Python extension module measured 64 ->
-// 62 ns per scenario-step on one thread.
-#[inline(always)]
-fn run_group(lanes: &mut [Lane], control: &Control) -> bool {
-    let sim = lanes[0].sim;
-    let (ts, substeps, steps) = (sim.ts, sim.substeps, sim.steps);
-    let h = ts / substeps as f64;
-    let (mut live, mut plant) = gather(lanes, &[], None);
-    // Disturbances of every lane at the three stage times of a substep.
-    let (mut tau_f, mut tau_ext) = ([[0.0; LANES]; 3], [[0.0; LANES]; 3]);
-    for k in 0..steps {
-        if k % CANCEL_CHECK == 0 && k > 0 && control.cancel.load(Ordering::Relaxed) {
-            return false;
+/// Runs up to WIDTH runs of one composition side by side; the lanes beyond them repeat the
+/// first run and are not live. None if the batch was cancelled.
+fn run_lanes(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
+    let lane = |i: usize| runs[i.min(runs.len() - 1)];
+    let first = runs[0];
+    let model = Model::<W> {
+        plant: PlantParams::stack(|i| &lane(i).plant).rates(),
+        controller: ControllerModel::stack(|i| &lane(i).controller),
+        disturbances: SharedSines::stack(|i| &lane(i).disturbances),
+        ts: first.sim.ts,
+        substeps: first.sim.substeps,
+        max_abs: W::from_fn(|i| lane(i).sim.max_abs),
+    };
+    let mut data = Data::start(core::array::from_fn(|c| W::from_fn(|i| lane(i).sim.x0[c])));
+    data.live = WideMask(core::array::from_fn(|i| i < runs.len()));
+    let mut metrics = Metrics::lanes(W::from_fn(|i| lane(i).window_start), first.sim.ts);
+    let mut stops: [Option<(usize, Divergence)>; WIDTH] = [None; WIDTH];
+    let steps = first.sim.steps;
+    let finished = match (&first.sensor, &first.friction) {
+        (None, None) => kernel(&model, &mut data, &mut Ideal, &NoFriction, &mut metrics, &mut stops, steps, control),
+        (None, Some(_)) => {
+            let friction = Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
+            kernel(&model, &mut data, &mut Ideal, &friction, &mut metrics, &mut stops, steps, control)
         }
-        let t = k as f64 * ts;
-        // Controller and recorder (sim::run_with, first half of a period).
-        let mut stopped = false;
-        for (a, &i) in live.iter().enumerate() {
-            let lane = &mut lanes[i];
-            let x = plant.state(a);
-            // The ideal sensor is the identity.
-            let y = match &mut lane.sensor {
-                None => x,
-                Some(sensor) => sensor.measure(&x),
-            };
-            let out = lane.controller.step(t, &y);
-            if !(out.tau_m.abs() <= lane.sim.max_abs) {
-                stop(lane, t, 4, out.tau_m, k);
-                stopped = true;
-                continue;
-            }
-            lane.metrics.record(&Sample { k, t, x: &x, out: &out });
-            plant.tau_m[a] = out.tau_m;
-        }
-        if stopped {
-            (live, plant) = gather(lanes, &live, Some(&plant));
-            if live.is_empty() {
-                break;
-            }
-        }
-        // Plant: RK4 substeps, the sines of the disturbances shared by the group.
-        let mut j = 0.0;
-        for _ in 0..substeps {
-            let times = stage_times(t + j * h, h);
-            j += 1.0;
-            let sines = times.map(|stage_t| lanes[live[0]].disturbances.sines(stage_t));
-            for (a, &i) in live.iter().enumerate() {
-                for s in 0..3 {
-                    [tau_f[s][a], tau_ext[s][a]] = lanes[i].disturbances.values(&sines[s], times[s]);
+        (Some(_), friction) => {
+            let mut sensors = SensorLanes((0..WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect());
+            match friction {
+                None => kernel(&model, &mut data, &mut sensors, &NoFriction, &mut metrics, &mut stops, steps, control),
+                Some(_) => {
+                    let friction = Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
+                    kernel(&model, &mut data, &mut sensors, &friction, &mut metrics, &mut stops, steps, control)
                 }
             }
-            plant.rk4_step(h, &tau_f, &tau_ext);
         }
-        for (a, &i) in live.iter().enumerate() {
-            let x = plant.state(a);
-            let lane = &mut lanes[i];
-            if let Some(c) = x.iter().position(|v| !(v.abs() <= lane.sim.max_abs)) {
-                stop(lane, (k + 1) as f64 * ts, c, x[c], k + 1);
-                stopped = true;
-            }
+    };
+    if !finished {
+        return None;
+    }
+    Some(
+        (0..runs.len())
+            .map(|i| RunRow {
+                metrics: metrics.lane(i).summary(),
+                steps: stops[i].map_or(steps, |(s, _)| s),
+                divergence: stops[i].map(|(_, d)| d),
+                completed: true,
+            })
+            .collect(),
+    )
+}
+
+/// The closed loop of [`crate::sim::advance`] on WIDTH lanes to `steps`, in pieces between
+/// which it looks at the cancel flag; false if cancelled. Compiled for the widest vector
+/// instructions the processor has (chosen at run time): the same operations at every width,
+/// so the same bits.
+#[allow(clippy::too_many_arguments)]
+fn kernel<S: Sense<W>, F: MotorFriction<W>>(
+    model: &Model<W>,
+    data: &mut Data<W>,
+    sensor: &mut S,
+    friction: &F,
+    metrics: &mut Metrics<W>,
+    stops: &mut [Option<(usize, Divergence)>; WIDTH],
+    steps: usize,
+    control: &Control,
+) -> bool {
+    #[cfg(all(target_arch = "x86_64", feature = "std"))]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F (checked just above).
+            return unsafe { kernel_avx512(model, data, sensor, friction, metrics, stops, steps, control) };
         }
-        if stopped {
-            (live, plant) = gather(lanes, &live, Some(&plant));
-            if live.is_empty() {
-                break;
-            }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (checked just above).
+            return unsafe { kernel_avx2(model, data, sensor, friction, metrics, stops, steps, control) };
         }
+    }
+    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[target_feature(enable = "avx512f")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel_avx512<S: Sense<W>, F: MotorFriction<W>>(
+    model: &Model<W>,
+    data: &mut Data<W>,
+    sensor: &mut S,
+    friction: &F,
+    metrics: &mut Metrics<W>,
+    stops: &mut [Option<(usize, Divergence)>; WIDTH],
+    steps: usize,
+    control: &Control,
+) -> bool {
+    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
+}
+
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn kernel_avx2<S: Sense<W>, F: MotorFriction<W>>(
+    model: &Model<W>,
+    data: &mut Data<W>,
+    sensor: &mut S,
+    friction: &F,
+    metrics: &mut Metrics<W>,
+    stops: &mut [Option<(usize, Divergence)>; WIDTH],
+    steps: usize,
+    control: &Control,
+) -> bool {
+    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn kernel_body<S: Sense<W>, F: MotorFriction<W>>(
+    model: &Model<W>,
+    data: &mut Data<W>,
+    sensor: &mut S,
+    friction: &F,
+    metrics: &mut Metrics<W>,
+    stops: &mut [Option<(usize, Divergence)>; WIDTH],
+    steps: usize,
+    control: &Control,
+) -> bool {
+    while data.periods < steps && W::any(data.live) {
+        if data.periods > 0 && control.cancel.load(Ordering::Relaxed) {
+            return false;
+        }
+        let until = (data.periods + CANCEL_CHECK).min(steps);
+        advance(model, data, sensor, friction, metrics, until, &mut |lane, steps, d| stops[lane] = Some((steps, d)));
     }
     true
 }
 
-/// The lanes still alive, in order, and their plants side by side: from the initial states, or
-/// from `previous` (whose lane a is `lanes[previous_live[a]]`: state and held torque) once
-/// some have stopped.
-fn gather(lanes: &[Lane], previous_live: &[usize], previous: Option<&PlantLanes>) -> (Vec<usize>, PlantLanes) {
-    let live: Vec<usize> = (0..lanes.len()).filter(|&i| lanes[i].alive).collect();
-    let plants: Vec<(PlantParams, Option<Friction>)> = live.iter().map(|&i| (lanes[i].plant, lanes[i].friction)).collect();
-    let mut plant = PlantLanes::new(&plants);
-    for (a, &i) in live.iter().enumerate() {
-        match previous {
-            None => plant.set_state(a, &lanes[i].sim.x0),
-            Some(previous) => {
-                let before = previous_live.iter().position(|&p| p == i).expect("a live lane was live before");
-                plant.set_state(a, &previous.state(before));
-                plant.tau_m[a] = previous.tau_m[before];
+/// Sensor models of runs side by side, each measuring its own lane (their noise generators
+/// are per run).
+struct SensorLanes(Vec<Sensor>);
+
+impl Sense<W> for SensorLanes {
+    #[inline]
+    fn measure(&mut self, x: &States<W>) -> States<W> {
+        let mut y = *x;
+        for (i, sensor) in self.0.iter_mut().enumerate() {
+            let measured = sensor.measure(&core::array::from_fn(|c| x[c].lane(i)));
+            for c in 0..4 {
+                y[c].0[i] = measured[c];
             }
         }
+        y
     }
-    (live, plant)
 }
 
 /// Runs one spec alone with any recorder (for the trajectories of chosen runs): the single-run

@@ -6,7 +6,7 @@
 //! tau_f = 100 sin 5t and tau_ext = 10 sin 5t do) share one evaluation of it, which each
 //! signal then scales by its own amplitude.
 
-use crate::math::sin;
+use crate::lane::{sin, Lane};
 use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
 
 /// The disturbance torques of eq. 1.
@@ -37,20 +37,16 @@ pub const MAX_SINES: usize = 2 * MAX_TERMS;
 /// argument. A signal without such a term has `present` false and gets nothing added, not even
 /// a zero (which would turn the empty sum -0.0 into +0.0).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Carrier {
-    omega: f64,
-    t0: f64,
-    phase: f64,
-    amplitude: [f64; 2],
+struct Carrier<L> {
+    omega: L,
+    t0: L,
+    phase: L,
+    amplitude: [L; 2],
     present: [bool; 2],
 }
 
-
-/// The sines of one time, indexed by carrier (0 before a carrier's t0).
-pub type Sines = [f64; MAX_SINES];
-
 /// Which evaluation a [`SharedSines`] needs, decided once: the common cases carry no loops.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 enum Form {
     /// No terms at all: both torques are -0.0 (the empty sum).
     Quiet,
@@ -66,13 +62,23 @@ enum Form {
 /// whose sine terms all differ in argument this is [`Signal::value`] up to the order of the
 /// sum; for the usual one sine term per signal it is bit for bit.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SharedSines {
-    carriers: [Carrier; MAX_SINES],
+pub struct SharedSines<L = f64> {
+    carriers: [Carrier<L>; MAX_SINES],
     n_carriers: usize,
     /// Terms without a sine (constant, step, quintic) of tau_f (index 0) and tau_ext (index 1).
-    levels: [[Term; MAX_TERMS]; 2],
+    levels: [[Term<L>; MAX_TERMS]; 2],
     n_levels: [usize; 2],
     form: Form,
+}
+
+/// What the evaluations of two [`SharedSines`] have in common when they can run side by side:
+/// the form, which carrier is present in which signal, and the kinds of the other terms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SinesShape {
+    form: Form,
+    n_carriers: usize,
+    present: [[bool; 2]; MAX_SINES],
+    levels: [[Option<TermKind>; MAX_TERMS]; 2],
 }
 
 impl SharedSines {
@@ -111,12 +117,52 @@ impl SharedSines {
     /// sine, bit for bit.
     fn carrier_index(&mut self, omega: f64, t0: f64, phase: f64) -> usize {
         let key = argument_bits(omega, t0, phase);
-        let known = self.carriers[..self.n_carriers].iter().position(|c| c.argument_bits() == key);
+        let known = self.carriers[..self.n_carriers].iter().position(|c| argument_bits(c.omega, c.t0, c.phase) == key);
         known.unwrap_or_else(|| {
             self.carriers[self.n_carriers] = Carrier { omega, t0, phase, amplitude: [0.0; 2], present: [false; 2] };
             self.n_carriers += 1;
             self.n_carriers - 1
         })
+    }
+
+    /// What must agree for another run's disturbances to be evaluated side by side with these.
+    pub fn shape(&self) -> SinesShape {
+        let mut shape = SinesShape { form: self.form, n_carriers: self.n_carriers, present: [[false; 2]; MAX_SINES], levels: [[None; MAX_TERMS]; 2] };
+        for (present, c) in shape.present.iter_mut().zip(&self.carriers[..self.n_carriers]) {
+            *present = c.present;
+        }
+        for i in 0..2 {
+            for (kind, term) in shape.levels[i].iter_mut().zip(&self.levels[i][..self.n_levels[i]]) {
+                *kind = Some(term.kind);
+            }
+        }
+        shape
+    }
+}
+
+impl<L: Lane> SharedSines<L> {
+    /// The disturbances of `lane(0)`, `lane(1)`, ... side by side (all of one [`SinesShape`]).
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a SharedSines + Copy) -> Self {
+        let first = lane(0);
+        let zero = Carrier { omega: L::splat(0.0), t0: L::splat(0.0), phase: L::splat(0.0), amplitude: [L::splat(0.0); 2], present: [false; 2] };
+        let mut carriers = [zero; MAX_SINES];
+        for (j, c) in carriers[..first.n_carriers].iter_mut().enumerate() {
+            let of = move |i: usize| &lane(i).carriers[j];
+            *c = Carrier {
+                omega: L::from_fn(|i| of(i).omega),
+                t0: L::from_fn(|i| of(i).t0),
+                phase: L::from_fn(|i| of(i).phase),
+                amplitude: [L::from_fn(|i| of(i).amplitude[0]), L::from_fn(|i| of(i).amplitude[1])],
+                present: first.carriers[j].present,
+            };
+        }
+        let mut levels = [[Term::stack(|_| &Term::ZERO); MAX_TERMS]; 2];
+        for (s, signal) in levels.iter_mut().enumerate() {
+            for (j, term) in signal[..first.n_levels[s]].iter_mut().enumerate() {
+                *term = Term::stack(|i| &lane(i).levels[s][j]);
+            }
+        }
+        SharedSines { carriers, n_carriers: first.n_carriers, levels, n_levels: first.n_levels, form: first.form }
     }
 
     /// Number of distinct sines evaluated per time.
@@ -126,64 +172,24 @@ impl SharedSines {
 
     /// (tau_f(t), tau_ext(t)).
     #[inline(always)]
-    pub fn at(&self, t: f64) -> [f64; 2] {
+    pub fn at(&self, t: f64) -> [L; 2] {
         match self.form {
-            Form::Quiet => [-0.0; 2],
-            Form::OneSine => {
-                let c = &self.carriers[0];
-                one_sine(c, if t >= c.t0 { c.sine(t) } else { 0.0 }, t)
-            }
-            Form::General => self.general(None, t),
+            Form::Quiet => [L::splat(-0.0); 2],
+            Form::OneSine => one_sine(&self.carriers[0], L::splat(t)),
+            Form::General => self.general(L::splat(t)),
         }
     }
 
-    /// Every distinct sine at `t`, for [`SharedSines::values`]: a batch of runs whose
-    /// disturbances differ only in amplitude evaluates them once for all.
-    #[inline(always)]
-    pub fn sines(&self, t: f64) -> Sines {
-        let mut s = [0.0; MAX_SINES];
-        for (value, c) in s.iter_mut().zip(&self.carriers[..self.n_carriers]) {
-            if t >= c.t0 {
-                *value = c.sine(t);
-            }
-        }
-        s
-    }
-
-    /// [`SharedSines::at`] from sines computed by [`SharedSines::sines`] (of this or another
-    /// `SharedSines` with the same sine arguments).
-    #[inline(always)]
-    pub fn values(&self, sines: &Sines, t: f64) -> [f64; 2] {
-        match self.form {
-            Form::Quiet => [-0.0; 2],
-            Form::OneSine => one_sine(&self.carriers[0], sines[0], t),
-            Form::General => self.general(Some(sines), t),
-        }
-    }
-
-    /// Whether `other` has the same sine arguments, so that it can share these sines.
-    pub fn same_sines(&self, other: &SharedSines) -> bool {
-        self.n_carriers == other.n_carriers
-            && self.carriers[..self.n_carriers]
-                .iter()
-                .zip(&other.carriers[..other.n_carriers])
-                .all(|(a, b)| a.argument_bits() == b.argument_bits())
-    }
-
-    /// T-eq. 19 with loops over the levels and carriers, the sines given or computed here. A
-    /// call of its own, so that its loops stay out of the simulation loop, which is compiled
-    /// once for all forms (measured: inlined, they cost the simpler forms about 20 instructions
-    /// per period; one loop per form, about 70).
+    /// T-eq. 19 with loops over the levels and carriers. A call of its own, so that its loops
+    /// stay out of the simulation loop, which is compiled once for all forms (measured: inlined,
+    /// they cost the simpler forms about 20 instructions per period; one loop per form, about 70).
     #[inline(never)]
-    fn general(&self, sines: Option<&Sines>, t: f64) -> [f64; 2] {
+    fn general(&self, t: L) -> [L; 2] {
         let mut out = self.levels_at(t);
-        for (i, c) in self.carriers[..self.n_carriers].iter().enumerate() {
-            let s = match sines {
-                Some(sines) => sines[i],
-                None if t >= c.t0 => c.sine(t),
-                None => 0.0,
-            };
-            c.add_to(&mut out, s, t);
+        for c in &self.carriers[..self.n_carriers] {
+            let started = t.ge(c.t0);
+            let s = if L::any(started) { L::select(started, c.sine(t), L::splat(0.0)) } else { L::splat(0.0) };
+            c.add_to(&mut out, s, started);
         }
         out
     }
@@ -191,8 +197,8 @@ impl SharedSines {
     /// The terms without a sine (constant, step, quintic) of both signals at `t`, each sum
     /// from -0.0.
     #[inline(always)]
-    fn levels_at(&self, t: f64) -> [f64; 2] {
-        let mut out = [-0.0; 2];
+    fn levels_at(&self, t: L) -> [L; 2] {
+        let mut out = [L::splat(-0.0); 2];
         for (sum, (levels, &n)) in out.iter_mut().zip(self.levels.iter().zip(&self.n_levels)) {
             for level in &levels[..n] {
                 *sum += level.value(t);
@@ -205,11 +211,14 @@ impl SharedSines {
 /// T-eq. 19 for one carrier present in both signals and no levels: -0.0 + y is y, and before
 /// t0 each term adds 0.0.
 #[inline(always)]
-fn one_sine(c: &Carrier, s: f64, t: f64) -> [f64; 2] {
-    if t >= c.t0 {
-        [c.amplitude[0] * s, c.amplitude[1] * s]
+fn one_sine<L: Lane>(c: &Carrier<L>, t: L) -> [L; 2] {
+    let started = t.ge(c.t0);
+    let zero = L::splat(0.0);
+    if L::any(started) {
+        let s = c.sine(t);
+        [L::select(started, c.amplitude[0] * s, zero), L::select(started, c.amplitude[1] * s, zero)]
     } else {
-        [0.0; 2]
+        [zero; 2]
     }
 }
 
@@ -218,23 +227,19 @@ fn argument_bits(omega: f64, t0: f64, phase: f64) -> [u64; 3] {
     [omega.to_bits(), t0.to_bits(), phase.to_bits()]
 }
 
-impl Carrier {
-    fn argument_bits(&self) -> [u64; 3] {
-        argument_bits(self.omega, self.t0, self.phase)
-    }
-
+impl<L: Lane> Carrier<L> {
     #[inline(always)]
-    fn sine(&self, t: f64) -> f64 {
+    fn sine(&self, t: L) -> L {
         sin(self.omega * (t - self.t0) + self.phase)
     }
 
-    /// Adds this carrier's terms at `t`, with `s` its sine there: amplitude times s from t0 on,
+    /// Adds this carrier's terms, with `s` its sine: amplitude times s from t0 on (`started`),
     /// 0.0 before (as `Term::value`), to the signals that have such terms.
     #[inline(always)]
-    fn add_to(&self, out: &mut [f64; 2], s: f64, t: f64) {
+    fn add_to(&self, out: &mut [L; 2], s: L, started: L::Mask) {
         for i in 0..2 {
             if self.present[i] {
-                out[i] += if t >= self.t0 { self.amplitude[i] * s } else { 0.0 };
+                out[i] += L::select(started, self.amplitude[i] * s, L::splat(0.0));
             }
         }
     }

@@ -8,6 +8,7 @@
 //! in fixed-size arrays.
 
 use crate::error::ConfigError;
+use crate::lane::Lane;
 use nalgebra::SMatrix;
 
 /// Highest filter order supported (states per filter).
@@ -97,22 +98,29 @@ impl Continuous {
     }
 }
 
-/// A discretised filter: coefficients only (its state is a [`FilterState`]).
+/// A discretised filter: coefficients only (its state is a [`FilterState`]); `L` = f64 for
+/// one run, a [`Lane`] of runs side by side (filters of one order).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Discrete {
-    pub a: [[f64; MAX_ORDER]; MAX_ORDER],
-    pub b: [f64; MAX_ORDER],
-    pub c: [f64; MAX_ORDER],
-    pub d: f64,
+pub struct Discrete<L = f64> {
+    pub a: [[L; MAX_ORDER]; MAX_ORDER],
+    pub b: [L; MAX_ORDER],
+    pub c: [L; MAX_ORDER],
+    pub d: L,
     pub n: usize,
     /// Steady state per unit constant input, `(I - Ad)^-1 Bd`, for starting at rest.
-    x_rest: [f64; MAX_ORDER],
+    x_rest: [L; MAX_ORDER],
 }
 
 /// The state of one discrete filter.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct FilterState {
-    pub x: [f64; MAX_ORDER],
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterState<L = f64> {
+    pub x: [L; MAX_ORDER],
+}
+
+impl<L: Lane> Default for FilterState<L> {
+    fn default() -> Self {
+        FilterState { x: [L::splat(0.0); MAX_ORDER] }
+    }
 }
 
 impl Discrete {
@@ -163,8 +171,24 @@ impl Discrete {
         self.d + (0..self.n).map(|i| self.c[i] * self.x_rest[i]).sum::<f64>()
     }
 
+}
+
+impl<L: Lane> Discrete<L> {
+    /// The filters `lane(0)`, `lane(1)`, ... (all of one order) side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a Discrete + Copy) -> Self {
+        let of = |f: &dyn Fn(&Discrete) -> f64| L::from_fn(|i| f(lane(i)));
+        Discrete {
+            a: core::array::from_fn(|r| core::array::from_fn(|c| of(&|d| d.a[r][c]))),
+            b: core::array::from_fn(|r| of(&|d| d.b[r])),
+            c: core::array::from_fn(|r| of(&|d| d.c[r])),
+            d: of(&|d| d.d),
+            n: lane(0).n,
+            x_rest: core::array::from_fn(|r| of(&|d| d.x_rest[r])),
+        }
+    }
+
     /// The state the filter has after a constant input `u` for ever.
-    pub fn rest(&self, u: f64) -> FilterState {
+    pub fn rest(&self, u: L) -> FilterState<L> {
         let mut state = FilterState::default();
         for i in 0..self.n {
             state.x[i] = self.x_rest[i] * u;
@@ -173,7 +197,7 @@ impl Discrete {
     }
 
     /// Output `C x + D u` for the current state and input `u` (no state change).
-    pub fn output(&self, state: &FilterState, u: f64) -> f64 {
+    pub fn output(&self, state: &FilterState<L>, u: L) -> L {
         let mut y = self.d * u;
         for i in 0..self.n {
             y += self.c[i] * state.x[i];
@@ -182,8 +206,8 @@ impl Discrete {
     }
 
     /// Advances the state by one period with input `u`: `x <- Ad x + Bd u`.
-    pub fn advance(&self, state: &mut FilterState, u: f64) {
-        let mut next = [0.0; MAX_ORDER];
+    pub fn advance(&self, state: &mut FilterState<L>, u: L) {
+        let mut next = [L::splat(0.0); MAX_ORDER];
         for (i, value) in next[..self.n].iter_mut().enumerate() {
             let mut acc = self.b[i] * u;
             for j in 0..self.n {
@@ -196,7 +220,7 @@ impl Discrete {
 
     /// Corrects the last [`Discrete::advance`] for an input that was `du` larger than the one
     /// given: `x <- x + Bd du`, since the advance is linear in its input.
-    pub fn correct_input(&self, state: &mut FilterState, du: f64) {
+    pub fn correct_input(&self, state: &mut FilterState<L>, du: L) {
         for i in 0..self.n {
             state.x[i] += self.b[i] * du;
         }
@@ -206,7 +230,7 @@ impl Discrete {
     /// DOB dispatches on its order once per period): the order as a constant, so the loops
     /// unroll; the operations and their order are those of [`Discrete::output`].
     #[inline(always)]
-    pub fn output_n<const N: usize>(&self, state: &FilterState, u: f64) -> f64 {
+    pub fn output_n<const N: usize>(&self, state: &FilterState<L>, u: L) -> L {
         let mut y = self.d * u;
         for i in 0..N {
             y += self.c[i] * state.x[i];
@@ -216,8 +240,8 @@ impl Discrete {
 
     /// [`Discrete::advance`] for a filter of order `N` (`N == self.n`).
     #[inline(always)]
-    pub fn advance_n<const N: usize>(&self, state: &mut FilterState, u: f64) {
-        let mut next = [0.0; N];
+    pub fn advance_n<const N: usize>(&self, state: &mut FilterState<L>, u: L) {
+        let mut next = [L::splat(0.0); N];
         for (i, value) in next.iter_mut().enumerate() {
             let mut acc = self.b[i] * u;
             for j in 0..N {

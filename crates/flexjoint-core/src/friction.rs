@@ -2,14 +2,15 @@
 //! tau_fric = -(b_v th' + F_c tanh(th'/v_s)), viscous plus Coulomb smoothed over the speed v_s.
 
 use crate::error::{non_negative, positive, ConfigError};
+use crate::lane::{tanh, Lane};
 
-/// Friction torque on the motor as a function of its speed.
-pub trait MotorFriction {
-    fn torque(&self, dth: f64) -> f64;
+/// Friction torque on the motor as a function of its speed (one run, or lanes of runs).
+pub trait MotorFriction<L: Lane = f64> {
+    fn torque(&self, dth: L) -> L;
 
     /// The matched torque with the friction added: tau_f + torque(dth).
     #[inline(always)]
-    fn added_to(&self, tau_f: f64, dth: f64) -> f64 {
+    fn added_to(&self, tau_f: L, dth: L) -> L {
         tau_f + self.torque(dth)
     }
 }
@@ -18,28 +19,28 @@ pub trait MotorFriction {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoFriction;
 
-impl MotorFriction for NoFriction {
+impl<L: Lane> MotorFriction<L> for NoFriction {
     #[inline(always)]
-    fn torque(&self, _dth: f64) -> f64 {
-        0.0
+    fn torque(&self, _dth: L) -> L {
+        L::splat(0.0)
     }
 
     /// tau_f itself: nothing is added (not even 0.0, which would turn -0.0 into +0.0).
     #[inline(always)]
-    fn added_to(&self, tau_f: f64, _dth: f64) -> f64 {
+    fn added_to(&self, tau_f: L, _dth: L) -> L {
         tau_f
     }
 }
 
 /// Viscous plus smoothed Coulomb friction.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Friction {
+pub struct Friction<L = f64> {
     /// Viscous coefficient b_v [N m s/rad].
-    pub viscous: f64,
+    pub viscous: L,
     /// Coulomb level F_c [N m].
-    pub coulomb: f64,
+    pub coulomb: L,
     /// Smoothing speed v_s [rad/s]: tanh reaches 0.76 F_c at th' = v_s.
-    pub speed: f64,
+    pub speed: L,
 }
 
 impl Friction {
@@ -52,9 +53,20 @@ impl Friction {
     }
 }
 
-impl MotorFriction for Friction {
+impl<L: Lane> Friction<L> {
+    /// The friction of `lane(0)`, `lane(1)`, ... side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a Friction) -> Self {
+        Friction {
+            viscous: L::from_fn(|i| lane(i).viscous),
+            coulomb: L::from_fn(|i| lane(i).coulomb),
+            speed: L::from_fn(|i| lane(i).speed),
+        }
+    }
+}
+
+impl<L: Lane> MotorFriction<L> for Friction<L> {
     #[inline(always)]
-    fn torque(&self, dth: f64) -> f64 {
-        -(self.viscous * dth + self.coulomb * crate::math::tanh(dth / self.speed))
+    fn torque(&self, dth: L) -> L {
+        -(self.viscous * dth + self.coulomb * tanh(dth / self.speed))
     }
 }

@@ -1,6 +1,8 @@
 //! Fixed-step classical Runge-Kutta (RK4). Contract: fixed `h`, no allocation, no adaptivity —
 //! the step of a sampled-data loop must cost the same every period.
 
+use crate::lane::Lane;
+
 /// One RK4 step of `x' = f(t, x)` from `(t, x)` over `h`; returns `x(t + h)`.
 #[inline(always)]
 pub fn rk4_step<const N: usize>(f: impl Fn(f64, &[f64; N]) -> [f64; N], t: f64, x: &[f64; N], h: f64) -> [f64; N] {
@@ -20,28 +22,31 @@ pub fn stage_times(t: f64, h: f64) -> [f64; 3] {
 /// The same arithmetic. Computing the inputs there rather than all three up front keeps them
 /// from being held across the stages' calls (libm's sine): the simulation loop ran 79-81 ns
 /// per period with them up front, 75-77 ns this way (`make bench`).
+/// Written over a [`Lane`]: one run (`f64`) or several side by side, the same arithmetic.
 #[inline(always)]
-pub fn rk4_step_inputs<const N: usize, U>(
+pub fn rk4_step_inputs<L: Lane, const N: usize, U>(
     mut input: impl FnMut(usize) -> U,
-    f: impl Fn(&U, &[f64; N]) -> [f64; N],
-    x: &[f64; N],
+    f: impl Fn(&U, &[L; N]) -> [L; N],
+    x: &[L; N],
     h: f64,
-) -> [f64; N] {
+) -> [L; N] {
     let k1 = f(&input(0), x);
     let middle = input(1);
     let k2 = f(&middle, &axpy(x, 0.5 * h, &k1));
     let k3 = f(&middle, &axpy(x, 0.5 * h, &k2));
     let k4 = f(&input(2), &axpy(x, h, &k3));
     let mut out = *x;
+    let (sixth, two) = (L::splat(h / 6.0), L::splat(2.0));
     for i in 0..N {
-        out[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        out[i] += sixth * (k1[i] + two * k2[i] + two * k3[i] + k4[i]);
     }
     out
 }
 
 #[inline(always)]
-fn axpy<const N: usize>(x: &[f64; N], a: f64, y: &[f64; N]) -> [f64; N] {
+fn axpy<L: Lane, const N: usize>(x: &[L; N], a: f64, y: &[L; N]) -> [L; N] {
     let mut out = *x;
+    let a = L::splat(a);
     for i in 0..N {
         out[i] += a * y[i];
     }

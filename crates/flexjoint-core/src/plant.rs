@@ -7,24 +7,28 @@
 //! ```
 
 use crate::error::{positive, ConfigError};
-use crate::math::sin;
+use crate::lane::{sin, Lane};
 
 /// State `x = (q, q', th, th')` in rad and rad/s (paper eq. 5).
 pub type State = [f64; 4];
 
-/// Physical parameters of the plant (paper Table 2 for the `paper` preset).
+/// The state of `L` runs side by side.
+pub type States<L> = [L; 4];
+
+/// Physical parameters of the plant (paper Table 2 for the `paper` preset); `L` = f64 for one
+/// run, a [`Lane`] of runs side by side.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantParams {
+pub struct PlantParams<L = f64> {
     /// Link inertia M [kg m^2].
-    pub m: f64,
+    pub m: L,
     /// Gravity coefficient mgl [N m]: g(q) = mgl sin q.
-    pub mgl: f64,
+    pub mgl: L,
     /// Joint stiffness K [N m/rad].
-    pub k: f64,
+    pub k: L,
     /// Joint damping D [N m s/rad].
-    pub d: f64,
+    pub d: L,
     /// Motor inertia B [kg m^2].
-    pub b: f64,
+    pub b: L,
 }
 
 impl PlantParams {
@@ -41,30 +45,6 @@ impl PlantParams {
         Ok(self)
     }
 
-    /// Joint torque tau = K (th - q) + D (th' - q') (eq. 1).
-    #[inline(always)]
-    pub fn joint_torque(&self, x: &State) -> f64 {
-        self.k * (x[2] - x[0]) + self.d * (x[3] - x[1])
-    }
-
-    /// Gravity torque g(q) = mgl sin q (eq. 1).
-    #[inline(always)]
-    pub fn gravity(&self, q: f64) -> f64 {
-        self.mgl * sin(q)
-    }
-
-    /// State derivative of eq. 1 for motor torque `tau_m` and disturbances `tau_f`, `tau_ext`
-    /// (as [`PlantRates::derivative`]; a loop makes its [`PlantRates`] once).
-    #[inline(always)]
-    pub fn derivative(&self, x: &State, tau_m: f64, tau_f: f64, tau_ext: f64) -> State {
-        self.rates().derivative(x, tau_m, tau_f, tau_ext)
-    }
-
-    /// The plant as the integrator evaluates it.
-    #[inline(always)]
-    pub fn rates(&self) -> PlantRates {
-        PlantRates { params: *self, inv_m: 1.0 / self.m, inv_b: 1.0 / self.b }
-    }
 
     /// Total mechanical energy 1/2 M q'^2 + 1/2 B th'^2 + 1/2 K (th - q)^2 + mgl (1 - cos q):
     /// conserved by the plant when D = 0 and no torque acts (T-eq. 2).
@@ -74,6 +54,44 @@ impl PlantParams {
             + 0.5 * self.b * x[3] * x[3]
             + 0.5 * self.k * spring * spring
             + self.mgl * (1.0 - crate::math::cos(x[0]))
+    }
+}
+
+impl<L: Lane> PlantParams<L> {
+    /// The parameters of `lane(0)`, `lane(1)`, ... side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a PlantParams) -> Self {
+        PlantParams {
+            m: L::from_fn(|i| lane(i).m),
+            mgl: L::from_fn(|i| lane(i).mgl),
+            k: L::from_fn(|i| lane(i).k),
+            d: L::from_fn(|i| lane(i).d),
+            b: L::from_fn(|i| lane(i).b),
+        }
+    }
+
+    /// Joint torque tau = K (th - q) + D (th' - q') (eq. 1).
+    #[inline(always)]
+    pub fn joint_torque(&self, x: &States<L>) -> L {
+        self.k * (x[2] - x[0]) + self.d * (x[3] - x[1])
+    }
+
+    /// Gravity torque g(q) = mgl sin q (eq. 1).
+    #[inline(always)]
+    pub fn gravity(&self, q: L) -> L {
+        self.mgl * sin(q)
+    }
+
+    /// State derivative of eq. 1 for motor torque `tau_m` and disturbances `tau_f`, `tau_ext`
+    /// (as [`PlantRates::derivative`]; a loop makes its [`PlantRates`] once).
+    #[inline(always)]
+    pub fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
+        self.rates().derivative(x, tau_m, tau_f, tau_ext)
+    }
+
+    /// The plant as the integrator evaluates it.
+    #[inline(always)]
+    pub fn rates(&self) -> PlantRates<L> {
+        PlantRates { params: *self, inv_m: L::splat(1.0) / self.m, inv_b: L::splat(1.0) / self.b }
     }
 }
 
@@ -99,18 +117,18 @@ impl Prefix {
 /// RK4 stage become multiplications (a division costs several multiplications' time, and four
 /// of them lie on each step's chain).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PlantRates {
-    pub params: PlantParams,
+pub struct PlantRates<L = f64> {
+    pub params: PlantParams<L>,
     /// 1/M [1/(kg m^2)].
-    pub inv_m: f64,
+    pub inv_m: L,
     /// 1/B [1/(kg m^2)].
-    pub inv_b: f64,
+    pub inv_b: L,
 }
 
-impl PlantRates {
+impl<L: Lane> PlantRates<L> {
     /// x' = (q', (tau + tau_ext - g(q))/M, th', (tau_m + tau_f - tau)/B) (eq. 1).
     #[inline(always)]
-    pub fn derivative(&self, x: &State, tau_m: f64, tau_f: f64, tau_ext: f64) -> State {
+    pub fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
         let p = &self.params;
         let tau = p.joint_torque(x);
         [x[1], (tau + tau_ext - p.gravity(x[0])) * self.inv_m, x[3], (tau_m + tau_f - tau) * self.inv_b]

@@ -2,7 +2,8 @@
 //! (T-eqs. 40-42). The ideal sensor is the identity and costs nothing.
 
 use crate::error::{non_negative, ConfigError};
-use crate::plant::State;
+use crate::lane::Lane;
+use crate::plant::{State, States};
 use rand_core::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -10,18 +11,19 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 /// Longest measurement delay, in control periods.
 pub const MAX_DELAY: usize = 64;
 
-/// Turns the true state into the controller's measurement, once per control period.
-pub trait Sense {
-    fn measure(&mut self, x: &State) -> State;
+/// Turns the true state into the controller's measurement, once per control period (of one
+/// run, or of runs side by side).
+pub trait Sense<L: Lane = f64> {
+    fn measure(&mut self, x: &States<L>) -> States<L>;
 }
 
 /// Perfect, instantaneous measurement of x = (q, q', th, th').
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Ideal;
 
-impl Sense for Ideal {
+impl<L: Lane> Sense<L> for Ideal {
     #[inline(always)]
-    fn measure(&mut self, x: &State) -> State {
+    fn measure(&mut self, x: &States<L>) -> States<L> {
         *x
     }
 }

@@ -5,14 +5,15 @@
 //! recorder, integrate to t_{k+1}, check the state. A non-finite or exploding signal stops the
 //! run and is reported as a [`Divergence`].
 
-use crate::control::{ControlOutput, Controller};
+use crate::control::{ControlOutput, Controller, ControllerModel, ControllerState};
 pub use crate::disturbance::Disturbances;
 use crate::disturbance::SharedSines;
 use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_inputs, stage_times};
-use crate::plant::{PlantParams, PlantRates, State};
+use crate::lane::Lane;
+use crate::plant::{PlantParams, PlantRates, State, States};
 #[cfg(feature = "std")]
 pub use crate::trajectory::TrajectoryLog;
 
@@ -48,23 +49,25 @@ impl SimConfig {
     }
 }
 
-/// One control period as the recorder sees it.
+/// One control period as the recorder sees it (of one run, or of runs side by side).
 #[derive(Debug, Clone, Copy)]
-pub struct Sample<'a> {
+pub struct Sample<'a, L: Lane = f64> {
     pub k: usize,
     pub t: f64,
-    pub x: &'a State,
-    pub out: &'a ControlOutput,
+    pub x: &'a States<L>,
+    pub out: &'a ControlOutput<L>,
+    /// The lanes still running (always true for one run: the loop stops with it).
+    pub live: L::Mask,
 }
 
 /// Receives every control period (trajectory logs, online metrics, both).
-pub trait Recorder {
-    fn record(&mut self, sample: &Sample);
+pub trait Recorder<L: Lane = f64> {
+    fn record(&mut self, sample: &Sample<L>);
 }
 
-impl<A: Recorder, B: Recorder> Recorder for (A, B) {
+impl<L: Lane, A: Recorder<L>, B: Recorder<L>> Recorder<L> for (A, B) {
     #[inline(always)]
-    fn record(&mut self, sample: &Sample) {
+    fn record(&mut self, sample: &Sample<L>) {
         self.0.record(sample);
         self.1.record(sample);
     }
@@ -119,8 +122,6 @@ impl RunProgress {
     }
 }
 
-const STATE_NAMES: [&str; 4] = ["q", "dq", "th", "dth"];
-
 /// Runs the closed loop for `config.steps` periods (or until divergence), with an ideal sensor
 /// and no motor friction.
 pub fn run<R: Recorder>(
@@ -150,8 +151,9 @@ pub fn run_with<S: Sense, F: MotorFriction, R: Recorder>(
 }
 
 /// Runs the periods from `progress.periods` up to `until` (at most `config.steps`; sooner if
-/// the run diverges) and moves `progress` on. Called again with the same controller, sensor
-/// and recorder, it goes on where it stopped, with the results of one uninterrupted [`run_with`].
+/// the run diverges) and moves `progress` on: [`advance`] for one run. Called again with the
+/// same controller, sensor and recorder, it goes on where it stopped, with the results of one
+/// uninterrupted [`run_with`].
 #[allow(clippy::too_many_arguments)]
 pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
     plant: &PlantParams,
@@ -167,53 +169,113 @@ pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
     if progress.divergence.is_some() {
         return;
     }
-    // The loop runs to the `steps` of a copy of the config that ends at `until`, and hands its
-    // progress back by value. Against the loop over a whole run before it could stop (callgrind,
-    // the bench's loops): 516 instructions per period instead of 515 with metrics only, 562
-    // instead of 559 with the log (register moves and a reload of the bound), the same speed in
-    // interleaved runs. `until` as one more argument with the progress written through a
-    // pointer made 518 and 562; inlining this function into its callers 505 and 553, but the
-    // loop then ran 2 % slower.
-    let piece = SimConfig { steps: until.min(config.steps), ..*config };
-    let disturbances = SharedSines::new(disturbances);
-    let plant = plant.rates();
-    // The common grid, one RK4 step per period, compiled as a loop of its own without the
-    // substep loop: 75.6 -> 74.0 ns per period (`make bench`, metrics only).
-    *progress = if config.substeps == 1 {
-        periods::<_, _, _, true>(&plant, controller, &piece, &disturbances, sensor, friction, recorder, *progress)
-    } else {
-        periods::<_, _, _, false>(&plant, controller, &piece, &disturbances, sensor, friction, recorder, *progress)
+    let model = Model {
+        plant: plant.rates(),
+        controller: *controller.model(),
+        disturbances: SharedSines::new(disturbances),
+        ts: config.ts,
+        substeps: config.substeps,
+        max_abs: config.max_abs,
     };
+    let mut data = Data { x: progress.x, controller: controller.states(), periods: progress.periods, live: true };
+    let mut divergence = None;
+    advance(&model, &mut data, sensor, friction, recorder, until.min(config.steps), &mut |_, _, d| divergence = Some(d));
+    controller.restore(&data.controller);
+    *progress = RunProgress { periods: data.periods, x: data.x, divergence };
 }
 
-/// The loop of [`advance_with`], periods `from.periods..config.steps`; `ONE_SUBSTEP` when
-/// `config.substeps == 1`. Returns where the run stands after them.
-#[inline(always)]
+/// Names of the signals a divergence can name: the state, then the torque.
+pub const SIGNAL_NAMES: [&str; 5] = ["q", "dq", "th", "dth", "tau_m"];
+
+/// The immutable half of a closed loop (of one run, or of runs side by side): plant,
+/// controller blocks, disturbances, time grid and bounds.
+#[derive(Debug, Clone, Copy)]
+pub struct Model<L: Lane = f64> {
+    pub plant: PlantRates<L>,
+    pub controller: ControllerModel<L>,
+    pub disturbances: SharedSines<L>,
+    /// Control period Ts [s].
+    pub ts: f64,
+    /// RK4 steps per control period.
+    pub substeps: usize,
+    /// A state or torque beyond this magnitude counts as divergence.
+    pub max_abs: L,
+}
+
+/// The mutable half of a closed loop: the plant state, the controller's block states, the
+/// period reached and which lanes still run.
+#[derive(Debug, Clone, Copy)]
+pub struct Data<L: Lane = f64> {
+    /// Plant state x(t_periods).
+    pub x: States<L>,
+    pub controller: ControllerState<L>,
+    /// Control periods run; the next period is this one.
+    pub periods: usize,
+    /// Lanes that have not diverged.
+    pub live: L::Mask,
+}
+
+impl<L: Lane> Data<L> {
+    /// A loop at period 0 in state `x0`, every lane live.
+    pub fn start(x0: States<L>) -> Self {
+        Data { x: x0, controller: ControllerState::default(), periods: 0, live: L::mask_splat(true) }
+    }
+}
+
+/// Runs the closed loop from `data.periods` up to period `until`, or until no lane is live;
+/// `stopped(lane, steps, divergence)` hears of each lane that diverges, once. A period: measure
+/// x(t_k), compute the control, check the torque, hand the sample to the recorder, integrate
+/// to t_{k+1} with the torque held, check the state. Advanced in pieces it gives the results of
+/// one uninterrupted call, bit for bit: time is computed from the period index, and the
+/// controller, sensor and recorder keep their state between the calls.
 #[allow(clippy::too_many_arguments)]
-fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
-    plant: &PlantRates,
-    controller: &mut Controller,
-    config: &SimConfig,
-    disturbances: &SharedSines,
+#[inline(always)]
+pub fn advance<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>>(
+    model: &Model<L>,
+    data: &mut Data<L>,
     sensor: &mut S,
     friction: &F,
     recorder: &mut R,
-    from: RunProgress,
-) -> RunProgress {
-    let substeps = if ONE_SUBSTEP { 1 } else { config.substeps };
-    let h = config.ts / substeps as f64;
-    let mut x = from.x;
-    // One exit from the loop (break, then return): with a return in each check the loop ran
-    // 6 ns per period slower (`make bench`).
-    let mut outcome = SimOutcome { steps: config.steps, divergence: None };
-    for k in from.periods..config.steps {
-        let t = k as f64 * config.ts;
-        let out = controller.step(t, &sensor.measure(&x));
-        if !(out.tau_m.abs() <= config.max_abs) {
-            outcome = SimOutcome { steps: k, divergence: Some(Divergence { t, signal: "tau_m", value: out.tau_m }) };
-            break;
+    until: usize,
+    stopped: &mut impl FnMut(usize, usize, Divergence),
+) {
+    // The common grid, one RK4 step per period, compiled as a loop of its own without the
+    // substep loop (docs/performance.md).
+    if model.substeps == 1 {
+        periods::<L, S, F, R, true>(model, data, sensor, friction, recorder, until, stopped)
+    } else {
+        periods::<L, S, F, R, false>(model, data, sensor, friction, recorder, until, stopped)
+    }
+}
+
+/// The loop of [`advance`]; `ONE_SUBSTEP` when `model.substeps == 1`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_SUBSTEP: bool>(
+    model: &Model<L>,
+    data: &mut Data<L>,
+    sensor: &mut S,
+    friction: &F,
+    recorder: &mut R,
+    until: usize,
+    stopped: &mut impl FnMut(usize, usize, Divergence),
+) {
+    let substeps = if ONE_SUBSTEP { 1 } else { model.substeps };
+    let h = model.ts / substeps as f64;
+    let mut x = data.x;
+    let mut k = data.periods;
+    while k < until {
+        let t = k as f64 * model.ts;
+        let out = model.controller.step(&mut data.controller, t, &sensor.measure(&x));
+        let bad_torque = !out.tau_m.abs().le(model.max_abs) & data.live;
+        if L::any(bad_torque) {
+            data.live = data.live & !bad_torque;
+            stop_lanes(bad_torque, k, t, &[out.tau_m], 4, model.max_abs, stopped);
+            if !L::any(data.live) {
+                break;
+            }
         }
-        recorder.record(&Sample { k, t, x: &x, out: &out });
+        recorder.record(&Sample { k, t, x: &x, out: &out, live: data.live });
         // j as f64 for substep j, counted in floating point (exact) to spare the conversion.
         let mut j = 0.0;
         for _ in 0..substeps {
@@ -222,52 +284,86 @@ fn periods<S: Sense, F: MotorFriction, R: Recorder, const ONE_SUBSTEP: bool>(
             let times = stage_times(t + j * h, h);
             j += 1.0;
             x = rk4_step_inputs(
-                |stage| disturbances.at(times[stage]),
-                |d, xx| plant.derivative(xx, out.tau_m, friction.added_to(d[0], xx[3]), d[1]),
+                |stage| model.disturbances.at(times[stage]),
+                |d, xx| model.plant.derivative(xx, out.tau_m, friction.added_to(d[0], xx[3]), d[1]),
                 &x,
                 h,
             );
         }
-        if !x.iter().all(|v| v.abs() <= config.max_abs) {
-            outcome = state_diverged(&x, k + 1, config);
-            break;
+        k += 1;
+        let inside = x.iter().fold(L::mask_splat(true), |all, v| all & v.abs().le(model.max_abs));
+        let bad_state = !inside & data.live;
+        if L::any(bad_state) {
+            data.live = data.live & !bad_state;
+            stop_lanes(bad_state, k, k as f64 * model.ts, &x, 0, model.max_abs, stopped);
+            if !L::any(data.live) {
+                break;
+            }
         }
     }
-    RunProgress { periods: outcome.steps, x, divergence: outcome.divergence }
+    data.x = x;
+    data.periods = k;
 }
 
-/// The outcome of a run whose state left the bounds after `steps` periods: the first signal out.
+/// Tells `stopped` of every lane of `lanes`: the first of `values` (signals from
+/// `first_signal` on, of [`SIGNAL_NAMES`]) out of bounds, at time `t`, after `steps` periods.
 #[cold]
-fn state_diverged(x: &State, steps: usize, config: &SimConfig) -> SimOutcome {
-    let i = x.iter().position(|v| !(v.abs() <= config.max_abs)).unwrap_or(0);
-    let t = steps as f64 * config.ts;
-    SimOutcome { steps, divergence: Some(Divergence { t, signal: STATE_NAMES[i], value: x[i] }) }
+#[inline(never)]
+fn stop_lanes<L: Lane>(
+    lanes: L::Mask,
+    steps: usize,
+    t: f64,
+    values: &[L],
+    first_signal: usize,
+    max_abs: L,
+    stopped: &mut impl FnMut(usize, usize, Divergence),
+) {
+    for lane in (0..L::WIDTH).filter(|&i| L::mask_lane(lanes, i)) {
+        let bound = max_abs.lane(lane);
+        // NaN counts as out: |NaN| <= bound is false.
+        let c = values.iter().position(|v| !(v.lane(lane).abs() <= bound)).unwrap_or(0);
+        stopped(lane, steps, Divergence { t, signal: SIGNAL_NAMES[first_signal + c], value: values[c].lane(lane) });
+    }
 }
 
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
     use crate::control::ControllerConfig;
+    use crate::plant::PlantParams;
 
     /// The paper's proposed controller and both disturbances, Ts = 1e-3 s, one substep.
-    fn paper_loop(steps: usize) -> (ControllerConfig, SimConfig, Disturbances) {
+    fn paper_model(steps: usize) -> (Model, SimConfig) {
         let controller = ControllerConfig::paper_proposed(1e-3);
         let sim = SimConfig { ts: 1e-3, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 };
-        (controller, sim, Disturbances::paper_both())
+        let model = Model {
+            plant: PlantParams::PAPER.rates(),
+            controller: ControllerModel::new(&controller).unwrap(),
+            disturbances: SharedSines::new(&Disturbances::paper_both()),
+            ts: sim.ts,
+            substeps: 1,
+            max_abs: sim.max_abs,
+        };
+        (model, sim)
     }
 
     #[test]
     fn the_one_substep_loop_is_the_general_loop_bit_for_bit() {
-        let (controller, sim, disturbances) = paper_loop(3000);
-        let shared = SharedSines::new(&disturbances);
-        let rates = PlantParams::PAPER.rates();
-        let mut general = TrajectoryLog::new(sim.steps, 1);
-        let mut c = Controller::new(&controller).unwrap();
-        let general_progress = periods::<_, _, _, false>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut general, RunProgress::start(&sim));
-        let mut one = TrajectoryLog::new(sim.steps, 1);
-        let mut c = Controller::new(&controller).unwrap();
-        let one_progress = periods::<_, _, _, true>(&rates, &mut c, &sim, &shared, &mut Ideal, &NoFriction, &mut one, RunProgress::start(&sim));
-        assert_eq!(one_progress, general_progress);
+        let (model, sim) = paper_model(3000);
+        let run = |one: bool| {
+            let mut log = TrajectoryLog::new(sim.steps, 1);
+            let mut data = Data::start(sim.x0);
+            let mut never = |_: usize, _: usize, _: Divergence| panic!("the paper run does not diverge");
+            if one {
+                periods::<f64, _, _, _, true>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
+            } else {
+                periods::<f64, _, _, _, false>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
+            }
+            (data.x, data.periods, log)
+        };
+        let (x_one, k_one, one) = run(true);
+        let (x_general, k_general, general) = run(false);
+        assert_eq!((x_one, k_one), (x_general, k_general));
         assert_eq!(one.len(), sim.steps);
         for column in 0..TrajectoryLog::NAMES.len() {
             let bits = |log: &TrajectoryLog| log.column(column).iter().map(|v| v.to_bits()).collect::<std::vec::Vec<_>>();

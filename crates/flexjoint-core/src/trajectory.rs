@@ -189,7 +189,7 @@ mod tests {
         let x = [value(k, 1), value(k, 2), value(k, 3), value(k, 4)];
         let v = |c| value(k, c);
         let out = ControlOutput { q_d: v(5), th_d: v(6), tau: v(7), u0: v(8), u_d: v(9), tau_m: v(10), sigma: v(11), dhat: v(12) };
-        log.record(&Sample { k, t: value(k, 0), x: &x, out: &out });
+        log.record(&Sample { k, t: value(k, 0), x: &x, out: &out, live: true });
     }
 
     #[test]

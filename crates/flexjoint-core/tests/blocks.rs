@@ -2,7 +2,7 @@
 
 mod common;
 
-use flexjoint_core::control::{GravityFeedForward, IdaPbc, InertiaReduction, Ismc, IsmcParams, LinkPd, MotorLaw, Switching};
+use flexjoint_core::control::{GravityFeedForward, IdaPbc, InertiaReduction, Ismc, IsmcState, IsmcParams, LinkPd, MotorLaw, Switching};
 use flexjoint_core::{Controller, ControllerConfig, PlantParams};
 
 const P: PlantParams = PlantParams::PAPER;
@@ -46,24 +46,26 @@ fn idapbc_matched_law() {
 #[test]
 fn ismc_starts_on_the_surface_and_switches() {
     let params = IsmcParams { d_max: 110.0, switching: Switching::Sign };
-    let mut block = Ismc::new(params, 0.11, 1e-3).unwrap();
-    let first = block.step(2.0, 1.0, 0.5);
+    let block = Ismc::new(params, 0.11, 1e-3).unwrap();
+    let mut state = IsmcState::default();
+    let first = block.step(&mut state, 2.0, 1.0, 0.5);
     assert_eq!(first.sigma, 0.0, "sigma(t0) = 0");
     assert_eq!(first.u_d, 0.0);
     // z4 = 0.5 + 1e-3 (2 - 1)/0.11
-    let second = block.step(2.0, 1.0, 0.52);
+    let second = block.step(&mut state, 2.0, 1.0, 0.52);
     close(second.sigma, (0.52 - (0.5 + 1e-3 / 0.11)) / 0.11);
     assert_eq!(second.u_d, -110.0);
-    block.reset();
-    assert_eq!(block.step(0.0, 0.0, 3.0).sigma, 0.0, "reset puts the state back on the surface");
+    state.reset();
+    assert_eq!(block.step(&mut state, 0.0, 0.0, 3.0).sigma, 0.0, "reset puts the state back on the surface");
 }
 
 #[test]
 fn ismc_boundary_layer_is_linear_inside() {
     let params = IsmcParams { d_max: 110.0, switching: Switching::Sat { phi: 0.5 } };
-    let mut block = Ismc::new(params, 0.11, 1e-3).unwrap();
-    block.step(2.0, 1.0, 0.5);
-    let out = block.step(2.0, 1.0, 0.52);
+    let block = Ismc::new(params, 0.11, 1e-3).unwrap();
+    let mut state = IsmcState::default();
+    block.step(&mut state, 2.0, 1.0, 0.5);
+    let out = block.step(&mut state, 2.0, 1.0, 0.52);
     close(out.u_d, -110.0 * out.sigma / 0.5);
     let bad = Ismc::new(IsmcParams { d_max: 1.0, switching: Switching::Sat { phi: 0.0 } }, 0.11, 1e-3).unwrap_err();
     assert_eq!(bad.field, "controller.ismc.phi");

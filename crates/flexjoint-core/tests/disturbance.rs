@@ -1,7 +1,9 @@
-//! The loop's evaluation of the disturbances (T-eq. 19) against `Signal::value`, directly and
-//! from sines evaluated apart (as a batch does), bit for bit where the sums agree term by term.
+//! The loop's evaluation of the disturbances (T-eq. 19) against `Signal::value`, for one run
+//! and side by side with other runs (as a batch does), bit for bit where the sums agree term
+//! by term.
 
 use flexjoint_core::disturbance::SharedSines;
+use flexjoint_core::lane::{Lane, Wide};
 use flexjoint_core::{Disturbances, Signal, Term, TermKind};
 
 fn term(kind: TermKind, amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
@@ -21,9 +23,19 @@ fn times() -> impl Iterator<Item = f64> {
     (0..3000).map(|i| i as f64 * 1.0007e-3).chain([0.0, 0.25, 0.5, 1.0])
 }
 
-/// The values from sines evaluated apart, as a batch does.
-fn from_sines(shared: &SharedSines, t: f64) -> [f64; 2] {
-    shared.values(&shared.sines(t), t)
+/// The values of `shared` in lane 2 of four runs side by side, the others with the same terms
+/// scaled (as a batch of one composition steps them).
+fn side_by_side(d: &Disturbances, t: f64) -> [f64; 2] {
+    let scaled = |k: f64| {
+        let scale = |s: &Signal| {
+            let terms: Vec<Term> = s.terms().iter().map(|x| Term { amplitude: k * x.amplitude, omega: x.omega * k, ..*x }).collect();
+            Signal::new("disturbance.tau_f", &terms).unwrap()
+        };
+        SharedSines::new(&Disturbances { tau_f: scale(&d.tau_f), tau_ext: scale(&d.tau_ext) })
+    };
+    let lanes = [scaled(3.0), scaled(0.5), SharedSines::new(d), scaled(-2.0)];
+    let wide = SharedSines::<Wide<4>>::stack(|i| &lanes[i]);
+    wide.at(t).map(|v| v.lane(2))
 }
 
 #[test]
@@ -42,7 +54,7 @@ fn one_term_per_signal_is_signal_value_bit_for_bit() {
         for t in times() {
             let expected = [tau_f.value(t), tau_ext.value(t)].map(f64::to_bits);
             assert_eq!(shared.at(t).map(f64::to_bits), expected, "{d:?} at t = {t}");
-            assert_eq!(from_sines(&shared, t).map(f64::to_bits), expected, "{d:?} from its sines at t = {t}");
+            assert_eq!(side_by_side(&d, t).map(f64::to_bits), expected, "{d:?} side by side at t = {t}");
         }
     }
 }
@@ -66,25 +78,29 @@ fn mixed_terms_match_signal_value_to_rounding() {
         sine(7.0, 5.0, 0.0, 0.0),
     ]);
     let tau_ext = signal(&[sine(10.0, 5.0, 0.0, 0.0), sine(-2.0, 40.0, 1.0, 0.25)]);
-    let shared = SharedSines::new(&Disturbances { tau_f, tau_ext });
+    let d = Disturbances { tau_f, tau_ext };
+    let shared = SharedSines::new(&d);
     assert_eq!(shared.n_sines(), 2);
     for t in times() {
         let [f, e] = shared.at(t);
         assert!((f - tau_f.value(t)).abs() <= 1e-13 * 120.0, "tau_f at t = {t}: {f} vs {}", tau_f.value(t));
         assert!((e - tau_ext.value(t)).abs() <= 1e-13 * 12.0, "tau_ext at t = {t}: {e} vs {}", tau_ext.value(t));
-        assert_eq!(from_sines(&shared, t).map(f64::to_bits), [f, e].map(f64::to_bits), "from its sines at t = {t}");
+        assert_eq!(side_by_side(&d, t).map(f64::to_bits), [f, e].map(f64::to_bits), "side by side at t = {t}");
     }
     // Before a term's start it contributes nothing.
     assert_eq!(shared.at(0.1), [2.0 + 107.0 * (0.5f64).sin(), 10.0 * (0.5f64).sin()]);
 }
 
 #[test]
-fn sharing_needs_equal_sine_arguments() {
-    let a = SharedSines::new(&Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.0)]), tau_ext: Signal::zero() });
-    let b = SharedSines::new(&Disturbances { tau_f: signal(&[sine(9.0, 5.0, 0.0, 0.0), term(TermKind::Step, 1.0, 0.0, 0.0, 2.0)]), tau_ext: Signal::zero() });
-    let c = SharedSines::new(&Disturbances { tau_f: signal(&[sine(1.0, 5.0, 0.0, 0.1)]), tau_ext: Signal::zero() });
-    assert!(a.same_sines(&b));
-    assert!(!a.same_sines(&c));
+fn runs_side_by_side_need_the_same_kinds_of_terms_not_the_same_values() {
+    let one_sine = |amplitude, omega, t0| SharedSines::new(&Disturbances { tau_f: signal(&[sine(amplitude, omega, 0.0, t0)]), tau_ext: Signal::zero() });
+    assert_eq!(one_sine(1.0, 5.0, 0.0).shape(), one_sine(9.0, 7.0, 0.1).shape());
+    let with_step = SharedSines::new(&Disturbances { tau_f: signal(&[sine(9.0, 5.0, 0.0, 0.0), term(TermKind::Step, 1.0, 0.0, 0.0, 2.0)]), tau_ext: Signal::zero() });
+    assert_ne!(one_sine(1.0, 5.0, 0.0).shape(), with_step.shape());
+    // One sine shared by both signals is another evaluation than two sines.
+    let shared = SharedSines::new(&Disturbances::paper_both());
+    let apart = SharedSines::new(&Disturbances { tau_f: signal(&[sine(100.0, 5.0, 0.0, 0.0)]), tau_ext: signal(&[sine(10.0, 6.0, 0.0, 0.0)]) });
+    assert_ne!(shared.shape(), apart.shape());
 }
 
 #[test]

@@ -94,15 +94,16 @@ fn saturation_clamps_and_feeds_the_applied_input_to_the_nominal_model() {
 
 #[test]
 fn super_twisting_is_continuous_and_integrates_its_sign() {
-    use flexjoint_core::control::Ismc;
+    use flexjoint_core::control::{Ismc, IsmcState};
     let params = IsmcParams { d_max: 0.0, switching: Switching::SuperTwisting { k1: 2.0, k2: 100.0 } };
-    let mut block = Ismc::new(params, 0.11, 1e-3).unwrap();
-    assert_eq!(block.switch(0.5).u_d, 0.0, "sigma(t0) = 0, v(t0) = 0");
-    block.advance(0.0, 0.0);
-    let out = block.switch(0.5 + 0.11 * 0.04); // sigma = 0.04
+    let block = Ismc::new(params, 0.11, 1e-3).unwrap();
+    let mut state = IsmcState::default();
+    assert_eq!(block.switch(&mut state, 0.5).u_d, 0.0, "sigma(t0) = 0, v(t0) = 0");
+    block.advance(&mut state, 0.0, 0.0);
+    let out = block.switch(&mut state, 0.5 + 0.11 * 0.04); // sigma = 0.04
     assert!((out.sigma - 0.04).abs() < 1e-12);
     assert!((out.u_d - (-2.0 * 0.2 + 0.0)).abs() < 1e-12, "u_d = -k1 sqrt(0.04) + v(=0)");
-    block.advance(0.0, 0.0);
-    let again = block.switch(0.5 + 0.11 * 0.04);
+    block.advance(&mut state, 0.0, 0.0);
+    let again = block.switch(&mut state, 0.5 + 0.11 * 0.04);
     assert!((again.u_d - (-2.0 * 0.2 - 1e-3 * 100.0)).abs() < 1e-12, "v decreased by Ts k2");
 }

@@ -12,56 +12,70 @@
 //! is the unlimited one.
 
 use crate::error::{positive, ConfigError};
+use crate::lane::Lane;
 
-/// The realisable reference q_r and its rate limit.
+/// The rate limit of the realisable reference (its state is a [`ReferenceState`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ConditionedReference {
+pub struct ConditionedReference<L = f64> {
     /// Largest step of q_r toward q_d per period [rad] (rate x Ts).
-    max_step: f64,
-    q_r: f64,
+    max_step: L,
+}
+
+/// The realisable reference q_r of a run (or of lanes of runs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReferenceState<L: Lane = f64> {
+    q_r: L,
     /// Since the last clip, until q_r has caught up with q_d.
-    catching_up: bool,
+    catching_up: L::Mask,
+}
+
+impl<L: Lane> Default for ReferenceState<L> {
+    fn default() -> Self {
+        ReferenceState { q_r: L::splat(0.0), catching_up: L::mask_splat(false) }
+    }
 }
 
 impl ConditionedReference {
     /// `rate` [rad/s]: how fast q_r may approach q_d after a clip.
     pub fn new(rate: f64, ts: f64) -> Result<Self, ConfigError> {
         let rate = positive("actuator.reference_rate", rate)?;
-        Ok(ConditionedReference { max_step: rate * ts, q_r: 0.0, catching_up: false })
+        Ok(ConditionedReference { max_step: rate * ts })
     }
+}
 
-    /// Forgets q_r: the next period starts from the requested reference.
-    pub fn reset(&mut self) {
-        self.catching_up = false;
+impl<L: Lane> ConditionedReference<L> {
+    /// The rate limits of `lane(0)`, `lane(1)`, ... side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a ConditionedReference) -> Self {
+        ConditionedReference { max_step: L::from_fn(|i| lane(i).max_step) }
     }
 
     /// The reference (q_r, q_r') of this period for the requested (q_d, q_d').
     #[inline(always)]
-    pub fn reference(&mut self, q_d: f64, dq_d: f64) -> (f64, f64) {
-        if !self.catching_up {
+    pub fn reference(&self, state: &mut ReferenceState<L>, q_d: L, dq_d: L) -> (L, L) {
+        if !L::any(state.catching_up) {
             return (q_d, dq_d);
         }
-        let gap = q_d - self.q_r;
-        if gap.abs() <= self.max_step {
-            self.catching_up = false;
-            (q_d, dq_d)
-        } else {
-            // Catching up: the link law's derivative term damps the approach (q_r' taken as 0,
-            // so the rate limit's corners do not kick the motor reference).
-            (self.q_r + self.max_step.copysign(gap), 0.0)
-        }
+        let gap = q_d - state.q_r;
+        // Lanes still catching up step toward q_d; the others (caught up now, or not catching
+        // up) take q_d itself.
+        let stepping = state.catching_up & !gap.abs().le(self.max_step);
+        state.catching_up = stepping;
+        // Catching up: the link law's derivative term damps the approach (q_r' taken as 0, so
+        // the rate limit's corners do not kick the motor reference).
+        (L::select(stepping, state.q_r + self.max_step.copysign(gap), q_d), L::select(stepping, L::splat(0.0), dq_d))
     }
 
-    /// Records the reference `q_r` this period's applied torque realises, after a clip.
+    /// Records the reference this period used: `q_r` where the applied torque was not clipped,
+    /// `realised` (the reference the applied torque realises) where it was.
     #[inline(always)]
-    pub fn clipped(&mut self, q_r: f64) {
-        self.q_r = q_r;
-        self.catching_up = true;
+    pub fn record(&self, state: &mut ReferenceState<L>, clipped: L::Mask, q_r: L, realised: L) {
+        state.q_r = L::select(clipped, realised, q_r);
+        state.catching_up = state.catching_up | clipped;
     }
 
-    /// Records the reference used in a period that did not clip.
+    /// Records the reference used in a period that did not clip in any lane.
     #[inline(always)]
-    pub fn unclipped(&mut self, q_r: f64) {
-        self.q_r = q_r;
+    pub fn unclipped(&self, state: &mut ReferenceState<L>, q_r: L) {
+        state.q_r = q_r;
     }
 }

@@ -2,23 +2,24 @@
 //! (T-eq. 8), the spring deflection that holds the link still at q_d. Offered to the
 //! "ISMC without DOB" baseline, which has no observer to learn the gravity torque.
 
+use crate::lane::{sin, Lane};
 use crate::plant::PlantParams;
 
 /// Gravity feed-forward computed from the controller's nominal model.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GravityFeedForward {
-    mgl: f64,
-    k: f64,
+pub struct GravityFeedForward<L = f64> {
+    mgl: L,
+    k: L,
 }
 
-impl GravityFeedForward {
-    pub fn new(model: &PlantParams) -> Self {
+impl<L: Lane> GravityFeedForward<L> {
+    pub fn new(model: &PlantParams<L>) -> Self {
         GravityFeedForward { mgl: model.mgl, k: model.k }
     }
 
     /// Motor-angle offset for the reference q_d.
     #[inline(always)]
-    pub fn step(&self, q_d: f64) -> f64 {
-        self.mgl * crate::math::sin(q_d) / self.k
+    pub fn step(&self, q_d: L) -> L {
+        self.mgl * sin(q_d) / self.k
     }
 }

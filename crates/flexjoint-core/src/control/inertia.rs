@@ -4,11 +4,12 @@
 //! B0 th'' + tau = u + (B0/B) tau_f (eq. 3 with erratum E6: the friction arrives scaled).
 
 use crate::error::{positive, ConfigError};
+use crate::lane::Lane;
 
 /// Parameters of the inertia reduction: the ratio B/B0 of the nominal to the desired inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InertiaReduction {
-    ratio: f64,
+pub struct InertiaReduction<L = f64> {
+    ratio: L,
 }
 
 impl InertiaReduction {
@@ -17,16 +18,23 @@ impl InertiaReduction {
         let b0 = positive("controller.B0", b0)?;
         Ok(InertiaReduction { ratio: b / b0 })
     }
+}
+
+impl<L: Lane> InertiaReduction<L> {
+    /// The reductions of `lane(0)`, `lane(1)`, ... side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a InertiaReduction) -> Self {
+        InertiaReduction { ratio: L::from_fn(|i| lane(i).ratio) }
+    }
 
     /// Motor torque for the reduced-motor input `u` and the joint torque `tau` (eq. 2).
     #[inline(always)]
-    pub fn step(&self, u: f64, tau: f64) -> f64 {
-        self.ratio * u + (1.0 - self.ratio) * tau
+    pub fn step(&self, u: L, tau: L) -> L {
+        self.ratio * u + (L::splat(1.0) - self.ratio) * tau
     }
 
     /// The reduced-motor input u that eq. 2 turns into the motor torque `tau_m` (its inverse).
     #[inline(always)]
-    pub fn input_for(&self, tau_m: f64, tau: f64) -> f64 {
-        (tau_m - (1.0 - self.ratio) * tau) / self.ratio
+    pub fn input_for(&self, tau_m: L, tau: L) -> L {
+        (tau_m - (L::splat(1.0) - self.ratio) * tau) / self.ratio
     }
 }

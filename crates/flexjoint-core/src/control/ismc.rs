@@ -13,44 +13,63 @@
 //! limit does not wind sigma up; T-eq. 44).
 
 use crate::error::{positive, ConfigError};
+use crate::lane::Lane;
 
 /// How the switching input depends on sigma.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Switching {
+pub enum Switching<L = f64> {
     /// sign(sigma), the paper's choice (sign(0) = 0).
     Sign,
     /// sat(sigma/phi) with boundary-layer width phi > 0 [same unit as sigma].
-    Sat { phi: f64 },
+    Sat { phi: L },
     /// Super-twisting with gains k1 [N m / sigma^(1/2)] and k2 [N m/s] (T-eq. 45).
-    SuperTwisting { k1: f64, k2: f64 },
+    SuperTwisting { k1: L, k2: L },
 }
 
 /// ISMC design parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IsmcParams {
+pub struct IsmcParams<L = f64> {
     /// Switching gain d_max [N m] (eq. 34); must exceed the matched disturbance at the reduced
     /// motor, (B0/B) |tau_f| (erratum E6).
-    pub d_max: f64,
-    pub switching: Switching,
+    pub d_max: L,
+    pub switching: Switching<L>,
 }
 
-/// The ISMC block: parameters and the nominal-model state z4.
+/// The ISMC block's parameters (its state is an [`IsmcState`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ismc {
-    params: IsmcParams,
-    b0: f64,
-    ts: f64,
-    z4: f64,
+pub struct Ismc<L = f64> {
+    params: IsmcParams<L>,
+    b0: L,
+    ts: L,
+}
+
+/// The nominal-model state z4 and the super-twisting integral v.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsmcState<L = f64> {
+    z4: L,
     /// Integral state v of the super-twisting law [N m].
-    v: f64,
+    v: L,
     started: bool,
+}
+
+impl<L: Lane> Default for IsmcState<L> {
+    fn default() -> Self {
+        IsmcState { z4: L::splat(0.0), v: L::splat(0.0), started: false }
+    }
+}
+
+impl<L: Lane> IsmcState<L> {
+    /// Forgets z and v; the next step sets z(t0) = x(t0), so sigma(t0) = 0.
+    pub fn reset(&mut self) {
+        self.started = false;
+    }
 }
 
 /// What one ISMC step returns.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct IsmcOutput {
-    pub u_d: f64,
-    pub sigma: f64,
+pub struct IsmcOutput<L = f64> {
+    pub u_d: L,
+    pub sigma: L,
 }
 
 impl Ismc {
@@ -66,29 +85,52 @@ impl Ismc {
                 crate::error::non_negative("controller.ismc.k2", k2)?;
             }
         }
-        Ok(Ismc { params, b0, ts, z4: 0.0, v: 0.0, started: false })
+        Ok(Ismc { params, b0, ts })
+    }
+}
+
+impl<L: Lane> Ismc<L> {
+    /// The blocks of `lane(0)`, `lane(1)`, ... (one switching law) side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a Ismc + Copy) -> Self {
+        let of = |f: fn(&Ismc) -> f64| L::from_fn(|i| f(lane(i)));
+        let switching = match lane(0).params.switching {
+            Switching::Sign => Switching::Sign,
+            Switching::Sat { .. } => Switching::Sat {
+                phi: of(|m| if let Switching::Sat { phi } = m.params.switching { phi } else { f64::NAN }),
+            },
+            Switching::SuperTwisting { .. } => Switching::SuperTwisting {
+                k1: of(|m| if let Switching::SuperTwisting { k1, .. } = m.params.switching { k1 } else { f64::NAN }),
+                k2: of(|m| if let Switching::SuperTwisting { k2, .. } = m.params.switching { k2 } else { f64::NAN }),
+            },
+        };
+        Ismc { params: IsmcParams { d_max: of(|m| m.params.d_max), switching }, b0: of(|m| m.b0), ts: of(|m| m.ts) }
     }
 
-    /// Forgets z and v; the next step sets z(t0) = x(t0), so sigma(t0) = 0.
-    pub fn reset(&mut self) {
-        self.started = false;
+    /// The switching law's kind, for grouping runs that step side by side.
+    pub fn switching_kind(&self) -> u8 {
+        match self.params.switching {
+            Switching::Sign => 0,
+            Switching::Sat { .. } => 1,
+            Switching::SuperTwisting { .. } => 2,
+        }
     }
 
     /// sigma and the switching input u_d for the measured motor speed `dth`.
     #[inline(always)]
-    pub fn switch(&mut self, dth: f64) -> IsmcOutput {
-        if !self.started {
-            self.z4 = dth;
-            self.v = 0.0;
-            self.started = true;
+    pub fn switch(&self, state: &mut IsmcState<L>, dth: L) -> IsmcOutput<L> {
+        if !state.started {
+            state.z4 = dth;
+            state.v = L::splat(0.0);
+            state.started = true;
         }
-        let sigma = (dth - self.z4) / self.b0;
+        let sigma = (dth - state.z4) / self.b0;
+        let d_max = self.params.d_max;
         let u_d = match self.params.switching {
-            Switching::Sign => -self.params.d_max * sign(sigma),
-            Switching::Sat { phi } => -self.params.d_max * (sigma / phi).clamp(-1.0, 1.0),
+            Switching::Sign => -d_max * sigma.signum0(),
+            Switching::Sat { phi } => -d_max * (sigma / phi).clamp(L::splat(-1.0), L::splat(1.0)),
             Switching::SuperTwisting { k1, k2 } => {
-                let u_d = -k1 * crate::math::sqrt(sigma.abs()) * sign(sigma) + self.v;
-                self.v -= self.ts * k2 * sign(sigma);
+                let u_d = -k1 * sigma.abs().sqrt() * sigma.signum0() + state.v;
+                state.v -= self.ts * k2 * sigma.signum0();
                 u_d
             }
         };
@@ -98,27 +140,15 @@ impl Ismc {
     /// Integrates the nominal model over the period: z4 += Ts (u_nominal - tau)/B0, with
     /// u_nominal = u0, or what the actuator applied less u_d when it saturated.
     #[inline(always)]
-    pub fn advance(&mut self, u_nominal: f64, tau: f64) {
-        self.z4 += self.ts * (u_nominal - tau) / self.b0;
+    pub fn advance(&self, state: &mut IsmcState<L>, u_nominal: L, tau: L) {
+        state.z4 += self.ts * (u_nominal - tau) / self.b0;
     }
 
     /// [`Ismc::switch`] then [`Ismc::advance`] with u0, for an unsaturated actuator.
     #[inline(always)]
-    pub fn step(&mut self, u0: f64, tau: f64, dth: f64) -> IsmcOutput {
-        let out = self.switch(dth);
-        self.advance(u0, tau);
+    pub fn step(&self, state: &mut IsmcState<L>, u0: L, tau: L, dth: L) -> IsmcOutput<L> {
+        let out = self.switch(state, dth);
+        self.advance(state, u0, tau);
         out
-    }
-}
-
-/// sign with sign(0) = 0, so an exactly-on-surface state gets no switching input.
-#[inline(always)]
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }

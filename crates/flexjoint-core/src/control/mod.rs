@@ -8,6 +8,11 @@
 //! Motor inertia reduction (eq. 2) is always the last stage, followed by the actuator limit
 //! where one is set.
 //!
+//! The blocks are written once over a [`Lane`]: `f64` for one run, several runs side by side
+//! for a batch. Their parameters (the model, immutable) and their states (the data of a run)
+//! are apart: [`ControllerModel::step`] reads the one and changes the other, and
+//! [`Controller`] keeps both for the per-step API.
+//!
 //! [`GuardedController`] (guard.rs) wraps the composite controller for the per-step API: bad
 //! measurements and times become a [`FaultStatus`] and a safe torque. The simulation loop calls
 //! [`Controller::step`] directly.
@@ -22,18 +27,19 @@ pub mod ismc;
 pub mod link_pd;
 pub mod saturation;
 
-pub use conditioned_reference::ConditionedReference;
-pub use dob::{Dob, DobInput, DobParams};
+pub use conditioned_reference::{ConditionedReference, ReferenceState};
+pub use dob::{Dob, DobInput, DobParams, DobState};
 pub use gravity_ff::GravityFeedForward;
 pub use guard::{FaultPolicy, FaultStatus, GuardParams, GuardedController, GuardedOutput};
 pub use idapbc::{IdaPbc, MotorLaw};
 pub use inertia::InertiaReduction;
-pub use ismc::{Ismc, IsmcParams, Switching};
+pub use ismc::{Ismc, IsmcParams, IsmcState, Switching};
 pub use link_pd::LinkPd;
 pub use saturation::Saturation;
 
 use crate::error::{positive, ConfigError};
-use crate::plant::{PlantParams, Prefix, State};
+use crate::lane::Lane;
+use crate::plant::{PlantParams, Prefix, State, States};
 use crate::signal::Signal;
 
 /// The measurement the controller reads each period: x = (q, q', th, th').
@@ -87,62 +93,90 @@ impl ControllerConfig {
 
 /// Signals of one control period (all SI).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct ControlOutput {
+pub struct ControlOutput<L = f64> {
     /// Link reference q_d [rad].
-    pub q_d: f64,
+    pub q_d: L,
     /// Motor reference th_d [rad] (eq. 10).
-    pub th_d: f64,
+    pub th_d: L,
     /// Joint torque from the measurement, nominal model [N m] (eq. 1).
-    pub tau: f64,
+    pub tau: L,
     /// Nominal (IDA-PBC) input u0 [N m].
-    pub u0: f64,
+    pub u0: L,
     /// Switching (ISMC) input u_d [N m].
-    pub u_d: f64,
+    pub u_d: L,
     /// Motor torque command tau_m [N m] (eq. 2).
-    pub tau_m: f64,
+    pub tau_m: L,
     /// Switching function sigma = s^T G.
-    pub sigma: f64,
+    pub sigma: L,
     /// DOB disturbance estimate at the motor-angle input [rad].
-    pub dhat: f64,
+    pub dhat: L,
 }
 
-/// The block states of a [`Controller`], without the parameters (about 200 bytes of the
-/// controller's 1920): what one step changes.
+/// The block states of a controller, without the parameters: what one step changes. A block
+/// the composition leaves out keeps its state at rest.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct BlockStates {
-    dob: Option<dob::DobState>,
-    ismc: Option<Ismc>,
-    conditioned: ConditionedReference,
+pub struct ControllerState<L: Lane = f64> {
+    dob: DobState<L>,
+    ismc: IsmcState<L>,
+    conditioned: ReferenceState<L>,
+}
+
+impl<L: Lane> Default for ControllerState<L> {
+    fn default() -> Self {
+        ControllerState { dob: DobState::default(), ismc: IsmcState::default(), conditioned: ReferenceState::default() }
+    }
+}
+
+impl<L: Lane> ControllerState<L> {
+    /// Returns every block to its initial state; the next step is treated as t0.
+    pub fn reset(&mut self) {
+        self.dob.reset();
+        self.ismc.reset();
+        self.conditioned = ReferenceState::default();
+    }
 }
 
 /// The signals of one period that the actuator-limit stage needs.
 #[derive(Debug, Clone, Copy)]
-struct Period {
-    u0: f64,
-    tau: f64,
-    dth: f64,
-    th_c: f64,
-    th_d: f64,
-    dhat: f64,
-    q_r: f64,
+struct Period<L> {
+    u0: L,
+    tau: L,
+    dth: L,
+    th_c: L,
+    th_d: L,
+    dhat: L,
+    q_r: L,
 }
 
-/// The composite controller: the blocks a [`ControllerConfig`] selects, with their states.
+/// The composite controller's blocks and parameters, immutable once built: the model half of a
+/// controller (its states are a [`ControllerState`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Controller {
-    model: PlantParams,
-    reference: Signal,
-    link: LinkPd,
-    dob: Option<Dob>,
-    gravity_ff: Option<GravityFeedForward>,
-    motor: IdaPbc,
-    ismc: Option<Ismc>,
-    inertia: InertiaReduction,
-    saturation: Option<Saturation>,
-    conditioned: ConditionedReference,
+pub struct ControllerModel<L = f64> {
+    model: PlantParams<L>,
+    reference: Signal<L>,
+    link: LinkPd<L>,
+    dob: Option<Dob<L>>,
+    gravity_ff: Option<GravityFeedForward<L>>,
+    motor: IdaPbc<L>,
+    ismc: Option<Ismc<L>>,
+    inertia: InertiaReduction<L>,
+    saturation: Option<Saturation<L>>,
+    conditioned: ConditionedReference<L>,
 }
 
-impl Controller {
+/// What must agree for controllers to step side by side: which blocks there are, the DOB's
+/// order and input, the motor law, the switching law and the reference's term kinds.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct ControllerShape {
+    dob: Option<(usize, DobInput)>,
+    gravity_ff: bool,
+    paper_law: bool,
+    ismc: Option<u8>,
+    saturation: bool,
+    reference: [Option<crate::signal::TermKind>; crate::signal::MAX_TERMS],
+}
+
+impl ControllerModel {
     /// Builds every selected block, checking its parameters; designs the DOB filters at Ts.
     pub fn new(config: &ControllerConfig) -> Result<Self, ConfigError> {
         let ts = positive("sim.Ts", config.ts)?;
@@ -157,7 +191,7 @@ impl Controller {
             Some(params) => Some(Ismc::new(params, b0, ts)?),
             None => None,
         };
-        Ok(Controller {
+        Ok(ControllerModel {
             model,
             reference: config.reference,
             link,
@@ -174,67 +208,76 @@ impl Controller {
         })
     }
 
-    /// Returns every block to its initial state; the next step is treated as t0.
-    pub fn reset(&mut self) {
-        if let Some(dob) = &mut self.dob {
-            dob.reset();
+    /// What must agree for this controller to step side by side with another.
+    pub fn shape(&self) -> ControllerShape {
+        let mut reference = [None; crate::signal::MAX_TERMS];
+        for (kind, term) in reference.iter_mut().zip(self.reference.shape()) {
+            *kind = Some(term);
         }
-        if let Some(ismc) = &mut self.ismc {
-            ismc.reset();
+        ControllerShape {
+            dob: self.dob.as_ref().map(Dob::shape),
+            gravity_ff: self.gravity_ff.is_some(),
+            paper_law: self.motor.is_paper_law(),
+            ismc: self.ismc.as_ref().map(Ismc::switching_kind),
+            saturation: self.saturation.is_some(),
+            reference,
         }
-        self.conditioned.reset();
     }
+}
 
-    /// What [`Controller::step`] changes (the block states, not their parameters): a small
-    /// copy that [`Controller::restore`] returns to, for a step to be undone.
-    #[inline(always)]
-    pub(crate) fn states(&self) -> BlockStates {
-        BlockStates { dob: self.dob.as_ref().map(Dob::state), ismc: self.ismc, conditioned: self.conditioned }
-    }
-
-    /// Back to the block states of [`Controller::states`].
-    pub(crate) fn restore(&mut self, states: &BlockStates) {
-        if let (Some(dob), Some(state)) = (&mut self.dob, &states.dob) {
-            dob.restore(state);
+impl<L: Lane> ControllerModel<L> {
+    /// The controllers `lane(0)`, `lane(1)`, ... (all of one [`ControllerShape`]) side by side.
+    pub fn stack<'a>(lane: impl Fn(usize) -> &'a ControllerModel + Copy) -> Self {
+        let first = lane(0);
+        ControllerModel {
+            model: PlantParams::stack(|i| &lane(i).model),
+            reference: Signal::stack(move |i| &lane(i).reference),
+            link: LinkPd::stack(|i| &lane(i).link),
+            dob: first.dob.as_ref().map(|_| Dob::stack(move |i| lane(i).dob.as_ref().expect("one shape"))),
+            gravity_ff: first.gravity_ff.as_ref().map(|_| GravityFeedForward::new(&PlantParams::stack(|i| &lane(i).model))),
+            motor: IdaPbc::stack(move |i| &lane(i).motor),
+            ismc: first.ismc.as_ref().map(|_| Ismc::stack(move |i| lane(i).ismc.as_ref().expect("one shape"))),
+            inertia: InertiaReduction::stack(|i| &lane(i).inertia),
+            saturation: first.saturation.as_ref().map(|_| Saturation::stack(|i| lane(i).saturation.as_ref().expect("one shape"))),
+            conditioned: ConditionedReference::stack(|i| &lane(i).conditioned),
         }
-        self.ismc = states.ismc;
-        self.conditioned = states.conditioned;
     }
 
     /// The DOB block, if this composition has one.
-    pub fn dob(&self) -> Option<&Dob> {
+    pub fn dob(&self) -> Option<&Dob<L>> {
         self.dob.as_ref()
     }
 
-    /// One control period at time `t` for measurement `x`; returns tau_m and every internal
-    /// signal. Allocation-free.
+    /// One control period at time `t` for measurement `x`: changes `state`, returns tau_m and
+    /// every internal signal. Allocation-free.
     #[inline(always)]
-    pub fn step(&mut self, t: f64, x: &Measurement) -> ControlOutput {
+    pub fn step(&self, state: &mut ControllerState<L>, t: f64, x: &States<L>) -> ControlOutput<L> {
         let [q, dq, th, dth] = *x;
-        let q_d = self.reference.value(t);
-        let dq_d = self.reference.derivative(t);
+        let q_d = self.reference.value_lanes(t);
+        let dq_d = self.reference.derivative_lanes(t);
         let tau = self.model.joint_torque(x);
         // Under an actuator limit the link law works from the realisable reference (T-eq. 50),
         // which is q_d itself until the limit clips.
         let (q_r, dq_r) = match self.saturation {
-            Some(_) => self.conditioned.reference(q_d, dq_d),
+            Some(_) => self.conditioned.reference(&mut state.conditioned, q_d, dq_d),
             None => (q_d, dq_d),
         };
         let th_c = self.link_command(q_r, dq_r, q, dq);
-        let (th_d, dhat) = match &mut self.dob {
-            Some(dob) => dob.step(th_c, q, th),
-            None => (th_c, 0.0),
+        let (th_d, dhat) = match &self.dob {
+            Some(dob) => dob.step(&mut state.dob, th_c, q, th),
+            None => (th_c, L::splat(0.0)),
         };
         let u0 = self.motor.step(th_d, x);
+        let zero = L::splat(0.0);
         let (u_d, sigma, tau_m) = match self.saturation {
-            None => match &mut self.ismc {
-                None => (0.0, 0.0, self.inertia.step(u0, tau)),
+            None => match &self.ismc {
+                None => (zero, zero, self.inertia.step(u0, tau)),
                 Some(ismc) => {
-                    let out = ismc.step(u0, tau, dth);
+                    let out = ismc.step(&mut state.ismc, u0, tau, dth);
                     (out.u_d, out.sigma, self.inertia.step(u0 + out.u_d, tau))
                 }
             },
-            Some(limit) => self.limited(&limit, Period { u0, tau, dth, th_c, th_d, dhat, q_r }),
+            Some(limit) => self.limited(state, &limit, Period { u0, tau, dth, th_c, th_d, dhat, q_r }),
         };
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
@@ -242,7 +285,7 @@ impl Controller {
     /// The link law's motor-angle command th_c (T-eq. 6), with the gravity feed-forward
     /// (T-eq. 8) where it is on.
     #[inline(always)]
-    fn link_command(&self, q_d: f64, dq_d: f64, q: f64, dq: f64) -> f64 {
+    fn link_command(&self, q_d: L, dq_d: L, q: L, dq: L) -> L {
         let th_c = self.link.step(q_d, dq_d, q, dq);
         match &self.gravity_ff {
             Some(ff) => th_c + ff.step(q_d),
@@ -253,8 +296,8 @@ impl Controller {
     /// The reference q_r that makes the link law give `th_c_applied`, when `q_r` gave `th_c`:
     /// T-eq. 6 is affine in q_r with slope 1 + k_p (the feed-forward's slope left out).
     #[inline(always)]
-    fn realised_reference(&self, th_c_applied: f64, th_c: f64, q_r: f64) -> f64 {
-        q_r + (th_c_applied - th_c) / (1.0 + self.link.kp)
+    fn realised_reference(&self, th_c_applied: L, th_c: L, q_r: L) -> L {
+        q_r + (th_c_applied - th_c) / (L::splat(1.0) + self.link.kp)
     }
 
     /// The last stages under an actuator limit, with every loop conditioned on the torque the
@@ -262,35 +305,90 @@ impl Controller {
     /// (T-eq. 44); the DOB, fed the command, is given the motor reference that this torque
     /// realises; and the realisable reference of the link law is reset to the one that gives it
     /// (T-eq. 50). None of them integrates what the actuator could not do. Unclipped, and with
-    /// q_r caught up with q_d, this is the unlimited step. Returns (u_d, sigma, tau_m).
+    /// q_r caught up with q_d, this is the unlimited step. Lanes that did not clip take the
+    /// unclipped values. Returns (u_d, sigma, tau_m).
     #[inline(never)] // out of the unlimited step's code, which stays as it was (measured)
-    fn limited(&mut self, limit: &Saturation, p: Period) -> (f64, f64, f64) {
-        let (u_d, sigma) = match &mut self.ismc {
+    fn limited(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
+        let (u_d, sigma) = match &self.ismc {
             Some(ismc) => {
-                let out = ismc.switch(p.dth);
+                let out = ismc.switch(&mut state.ismc, p.dth);
                 (out.u_d, out.sigma)
             }
-            None => (0.0, 0.0),
+            None => (L::splat(0.0), L::splat(0.0)),
         };
         let command = self.inertia.step(p.u0 + u_d, p.tau);
         let tau_m = limit.step(command);
-        if tau_m == command {
-            if let Some(ismc) = &mut self.ismc {
-                ismc.advance(p.u0, p.tau);
+        // A NaN command counts as clipped, as it did not come through the limit unchanged.
+        let clipped = !tau_m.eq(command);
+        if !L::any(clipped) {
+            if let Some(ismc) = &self.ismc {
+                ismc.advance(&mut state.ismc, p.u0, p.tau);
             }
-            self.conditioned.unclipped(p.q_r);
+            self.conditioned.unclipped(&mut state.conditioned, p.q_r);
             return (u_d, sigma, tau_m);
         }
-        let u0_applied = self.inertia.input_for(tau_m, p.tau) - u_d;
-        if let Some(ismc) = &mut self.ismc {
-            ismc.advance(u0_applied, p.tau);
+        let u0_applied = L::select(clipped, self.inertia.input_for(tau_m, p.tau) - u_d, p.u0);
+        if let Some(ismc) = &self.ismc {
+            ismc.advance(&mut state.ismc, u0_applied, p.tau);
         }
         let gain = self.motor.reference_gain();
-        let th_d_applied = if gain == 0.0 { p.th_d } else { p.th_d + (u0_applied - p.u0) / gain };
-        if let Some(dob) = &mut self.dob {
-            dob.condition(p.th_d, th_d_applied);
+        let th_d_applied = L::select(gain.eq(L::splat(0.0)), p.th_d, p.th_d + (u0_applied - p.u0) / gain);
+        if let Some(dob) = &self.dob {
+            dob.condition(&mut state.dob, clipped, p.th_d, th_d_applied);
         }
-        self.conditioned.clipped(self.realised_reference(th_d_applied + p.dhat, p.th_c, p.q_r));
+        let realised = self.realised_reference(th_d_applied + p.dhat, p.th_c, p.q_r);
+        self.conditioned.record(&mut state.conditioned, clipped, p.q_r, realised);
         (u_d, sigma, tau_m)
+    }
+}
+
+/// The composite controller: the blocks a [`ControllerConfig`] selects and their states (one
+/// run, or lanes of runs side by side).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Controller<L: Lane = f64> {
+    model: ControllerModel<L>,
+    state: ControllerState<L>,
+}
+
+impl Controller {
+    /// Builds every selected block, checking its parameters; designs the DOB filters at Ts.
+    pub fn new(config: &ControllerConfig) -> Result<Self, ConfigError> {
+        Ok(Controller { model: ControllerModel::new(config)?, state: ControllerState::default() })
+    }
+}
+
+impl<L: Lane> Controller<L> {
+    /// Returns every block to its initial state; the next step is treated as t0.
+    pub fn reset(&mut self) {
+        self.state.reset();
+    }
+
+    /// The parameters and blocks (immutable).
+    pub fn model(&self) -> &ControllerModel<L> {
+        &self.model
+    }
+
+    /// What [`Controller::step`] changes (the block states, not their parameters): a small
+    /// copy that [`Controller::restore`] returns to, for a step to be undone.
+    #[inline(always)]
+    pub fn states(&self) -> ControllerState<L> {
+        self.state
+    }
+
+    /// Back to the block states of [`Controller::states`].
+    pub fn restore(&mut self, states: &ControllerState<L>) {
+        self.state = *states;
+    }
+
+    /// The DOB block, if this composition has one.
+    pub fn dob(&self) -> Option<&Dob<L>> {
+        self.model.dob()
+    }
+
+    /// One control period at time `t` for measurement `x`; returns tau_m and every internal
+    /// signal. Allocation-free.
+    #[inline(always)]
+    pub fn step(&mut self, t: f64, x: &States<L>) -> ControlOutput<L> {
+        self.model.step(&mut self.state, t, x)
     }
 }

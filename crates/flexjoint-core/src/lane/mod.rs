@@ -16,6 +16,9 @@
 //! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
 //! run time.
 
+mod platform;
+pub use platform::{cos, sin, tanh};
+
 use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
 /// A number type the loop can run on: one run (`f64`) or several side by side.
@@ -33,7 +36,7 @@ pub trait Lane:
     + MulAssign
 {
     /// One truth value per lane.
-    type Mask: Copy + core::fmt::Debug + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
+    type Mask: Copy + core::fmt::Debug + PartialEq + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
     /// Number of runs side by side.
     const WIDTH: usize;
 
@@ -52,6 +55,19 @@ pub trait Lane:
 
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
+    /// As `f64::clamp`: `lo` below, `hi` above, the value itself otherwise (NaN included).
+    #[inline(always)]
+    fn clamp(self, lo: Self, hi: Self) -> Self {
+        Self::select(self.lt(lo), lo, Self::select(self.gt(hi), hi, self))
+    }
+    /// sign with sign(0) = 0 (and of NaN): 1, -1 or 0 by lane.
+    #[inline(always)]
+    fn signum0(self) -> Self {
+        let zero = Self::splat(0.0);
+        Self::select(self.gt(zero), Self::splat(1.0), Self::select(self.lt(zero), Self::splat(-1.0), zero))
+    }
+    /// |self| with the sign of `sign`, as `f64::copysign`.
+    fn copysign(self, sign: Self) -> Self;
     /// The smaller of two, lane by lane, as `f64::min` is for non-NaN values (`a < b ? a : b`).
     #[inline(always)]
     fn min(self, other: Self) -> Self {
@@ -103,6 +119,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn sqrt(self) -> Self {
         crate::math::sqrt(self)
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        f64::from_bits((self.to_bits() & !(1u64 << 63)) | (sign.to_bits() & (1u64 << 63)))
     }
     #[inline(always)]
     fn lt(self, other: Self) -> bool {
@@ -265,6 +285,14 @@ impl<const N: usize> Lane for Wide<N> {
     #[inline(always)]
     fn sqrt(self) -> Self {
         Wide(self.0.map(Lane::sqrt))
+    }
+    #[inline(always)]
+    fn copysign(self, sign: Self) -> Self {
+        let mut out = self.0;
+        for i in 0..N {
+            out[i] = Lane::copysign(self.0[i], sign.0[i]);
+        }
+        Wide(out)
     }
     compare!(lt, <);
     compare!(le, <=);
