@@ -181,8 +181,8 @@ impl<L: Lane> SharedSines<L> {
     }
 
     /// T-eq. 19 with loops over the levels and carriers. A call of its own, so that its loops
-    /// stay out of the simulation loop, which is compiled once for all forms (measured: inlined,
-    /// they cost the simpler forms about 20 instructions per period; one loop per form, about 70).
+    /// stay out of the simulation loop, which is compiled once for all forms and would otherwise
+    /// pay for them in the simpler forms (docs/performance.md, "Measured design decisions").
     #[inline(never)]
     fn general(&self, t: L) -> [L; 2] {
         let mut out = self.levels_at(t);

@@ -20,9 +20,8 @@ pub fn stage_times(t: f64, h: f64) -> [f64; 3] {
 /// per distinct stage time by `input(stage)`: stage 0 for t, 1 for t + h/2 (RK4 stages 2 and 3
 /// share it), 2 for t + h ([`stage_times`]), each just before the first stage that needs it.
 /// The same arithmetic. Computing the inputs there rather than all three up front keeps them
-/// from being held across the stages' calls (libm's sine): the simulation loop ran 79-81 ns
-/// per period with them up front, 75-77 ns this way (`make bench`).
-/// Written over a [`Lane`]: one run (`f64`) or several side by side, the same arithmetic.
+/// from being held across the stages' calls (docs/performance.md, "Measured design
+/// decisions"). Written over a [`Lane`]: one run (`f64`) or several side by side.
 #[inline(always)]
 pub fn rk4_step_inputs<L: Lane, const N: usize, U>(
     mut input: impl FnMut(usize) -> U,

@@ -82,10 +82,8 @@ impl Sensor {
 
     /// The state `delay` periods ago (the oldest one while the line fills: the sensor held its
     /// first reading), quantised to the encoder resolution (T-eq. 41), plus noise (T-eq. 42).
-    // Inlined wherever it is called, the batch's lane loop (which holds this on its rare path)
-    // included: called out of line, as the Python extension module had it, that loop came out
-    // compiled differently and ran 63 instead of 55 ns per scenario-step on one thread
-    // (`make bench`, docs/performance.md).
+    // Inlined wherever it is called: out of line, the loop around it came out compiled
+    // differently and slower (docs/performance.md, "Measured design decisions").
     #[inline(always)]
     fn sample(&mut self, x: &State) -> State {
         let slot = self.written % (MAX_DELAY + 1);

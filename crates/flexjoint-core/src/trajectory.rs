@@ -6,7 +6,7 @@ use core::mem::{ManuallyDrop, MaybeUninit};
 use crate::sim::{Recorder, Sample};
 
 /// How far ahead of the row being written [`TrajectoryLog::record`] asks for the cache lines
-/// of every column: 64 rows, eight lines. 24 to 128 measured the same; 256 was slower.
+/// of every column: 64 rows, eight lines (docs/performance.md, "Measured design decisions").
 const PREFETCH_ROWS_AHEAD: usize = 64;
 /// f64 values in a 64-byte cache line: a column needs a new line every 8 rows.
 const ROWS_PER_LINE: usize = 8;
@@ -15,8 +15,8 @@ const ROWS_PER_LINE: usize = 8;
 /// allocated up front for every period of the run, so recording never allocates; one
 /// column-major buffer rather than a vector per column, so that a row costs 13 stores and one
 /// bound check. The buffer is not zeroed first, since each row is written before anything reads
-/// it: zeroing it (10.4 MB for 10^5 periods) made a run with a fresh log cost 1.25-1.29x the
-/// flat loop per period instead of 1.09-1.11x (`flexjoint-bench`, interleaved runs).
+/// it, and zeroing it cost a run with a fresh log a sixth of its time (docs/performance.md,
+/// "Measured design decisions").
 #[derive(Clone)]
 pub struct TrajectoryLog {
     decimate: usize,
@@ -90,8 +90,7 @@ impl TrajectoryLog {
     /// Asks the cache for the line that row `row + PREFETCH_ROWS_AHEAD` of each column falls in.
     /// A run's buffer outgrows the L2 cache (10.4 MB for 10^5 periods), and the 13 columns are
     /// 13 streams of stores; fetched only when the first store to a line came, the lines were
-    /// most of what the log cost: the engine with its log ran 1.16-1.20x the flat loop without
-    /// this, 1.08-1.09x with it (`flexjoint-bench`, the `make bench` setup).
+    /// most of what the log cost (docs/performance.md, "Measured design decisions").
     #[inline(always)]
     fn prefetch_ahead(&self, row: usize) {
         #[cfg(target_arch = "x86_64")]
@@ -129,7 +128,7 @@ impl Recorder for TrajectoryLog {
         let values = [s.t, s.x[0], s.x[1], s.x[2], s.x[3], o.q_d, o.th_d, o.tau, o.u0, o.u_d, o.tau_m, o.sigma, o.dhat];
         // Column c's row at c * capacity + row; indexed directly, since splitting the buffer
         // into columns (`chunks_exact_mut`) cost an integer division per row, and unchecked,
-        // since a bound check per value cost 27 instructions per row (callgrind) and 0.5 ns.
+        // since a bound check per value cost more than the store (docs/performance.md).
         debug_assert_eq!(self.data.len(), Self::NAMES.len() * self.capacity);
         let mut at = row;
         for value in values {

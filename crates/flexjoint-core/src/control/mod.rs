@@ -307,7 +307,7 @@ impl<L: Lane> ControllerModel<L> {
     /// (T-eq. 50). None of them integrates what the actuator could not do. Unclipped, and with
     /// q_r caught up with q_d, this is the unlimited step. Lanes that did not clip take the
     /// unclipped values. Returns (u_d, sigma, tau_m).
-    #[inline(never)] // out of the unlimited step's code, which stays as it was (measured)
+    #[inline(never)] // out of the unlimited step (docs/performance.md, "Measured design decisions")
     fn limited(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
         let (u_d, sigma) = match &self.ismc {
             Some(ismc) => {
