@@ -225,23 +225,16 @@ fn run_lanes(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
     };
     let mut data = Data::start(core::array::from_fn(|c| W::from_fn(|i| lane(i).sim.x0[c])));
     data.live = WideMask(core::array::from_fn(|i| i < runs.len()));
-    let mut metrics = Metrics::lanes(W::from_fn(|i| lane(i).window_start), first.sim.ts);
-    let mut stops: [Option<(usize, Divergence)>; WIDTH] = [None; WIDTH];
-    let steps = first.sim.steps;
+    let metrics = Metrics::lanes(W::from_fn(|i| lane(i).window_start), first.sim.ts);
+    let mut run = Lanes { model: &model, data, metrics, stops: [None; WIDTH], steps: first.sim.steps, control };
     let finished = match (&first.sensor, &first.friction) {
-        (None, None) => kernel(&model, &mut data, &mut Ideal, &NoFriction, &mut metrics, &mut stops, steps, control),
-        (None, Some(_)) => {
-            let friction = Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
-            kernel(&model, &mut data, &mut Ideal, &friction, &mut metrics, &mut stops, steps, control)
-        }
+        (None, None) => run.kernel(&mut Ideal, &NoFriction),
+        (None, Some(_)) => run.kernel(&mut Ideal, &Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"))),
         (Some(_), friction) => {
             let mut sensors = SensorLanes((0..WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect());
             match friction {
-                None => kernel(&model, &mut data, &mut sensors, &NoFriction, &mut metrics, &mut stops, steps, control),
-                Some(_) => {
-                    let friction = Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
-                    kernel(&model, &mut data, &mut sensors, &friction, &mut metrics, &mut stops, steps, control)
-                }
+                None => run.kernel(&mut sensors, &NoFriction),
+                Some(_) => run.kernel(&mut sensors, &Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"))),
             }
         }
     };
@@ -251,96 +244,74 @@ fn run_lanes(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
     Some(
         (0..runs.len())
             .map(|i| RunRow {
-                metrics: metrics.lane(i).summary(),
-                steps: stops[i].map_or(steps, |(s, _)| s),
-                divergence: stops[i].map(|(_, d)| d),
+                metrics: run.metrics.lane(i).summary(),
+                steps: run.stops[i].map_or(run.steps, |(s, _)| s),
+                divergence: run.stops[i].map(|(_, d)| d),
                 completed: true,
             })
             .collect(),
     )
 }
 
-/// The closed loop of [`crate::sim::advance`] on WIDTH lanes to `steps`, in pieces between
-/// which it looks at the cancel flag; false if cancelled. Compiled for the widest vector
-/// instructions the processor has (chosen at run time): the same operations at every width,
-/// so the same bits.
-#[allow(clippy::too_many_arguments)]
-fn kernel<S: Sense<W>, F: MotorFriction<W>>(
-    model: &Model<W>,
-    data: &mut Data<W>,
-    sensor: &mut S,
-    friction: &F,
-    metrics: &mut Metrics<W>,
-    stops: &mut [Option<(usize, Divergence)>; WIDTH],
+/// WIDTH runs side by side as the kernel steps them: the loop's model and data, the metrics,
+/// where each lane stopped, and the batch's cancel flag.
+struct Lanes<'a> {
+    model: &'a Model<W>,
+    data: Data<W>,
+    metrics: Metrics<W>,
+    stops: [Option<(usize, Divergence)>; WIDTH],
     steps: usize,
-    control: &Control,
-) -> bool {
-    #[cfg(all(target_arch = "x86_64", feature = "std"))]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F (checked just above).
-            return unsafe { kernel_avx512(model, data, sensor, friction, metrics, stops, steps, control) };
+    control: &'a Control,
+}
+
+/// The kernel compiled with the vector instructions `$features` enable (LLVM widens the lanes'
+/// operations to them; no fused multiply-add, which needs `fma` and an explicit call).
+macro_rules! kernel_with {
+    ($name:ident, $features:literal) => {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        #[target_feature(enable = $features)]
+        unsafe fn $name<S: Sense<W>, F: MotorFriction<W>>(run: &mut Lanes, sensor: &mut S, friction: &F) -> bool {
+            run.kernel_body(sensor, friction)
         }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2 (checked just above).
-            return unsafe { kernel_avx2(model, data, sensor, friction, metrics, stops, steps, control) };
+    };
+}
+kernel_with!(kernel_avx512, "avx512f");
+kernel_with!(kernel_avx2, "avx2");
+
+impl Lanes<'_> {
+    /// The closed loop of [`crate::sim::advance`] on WIDTH lanes to `steps`, in pieces between
+    /// which it looks at the cancel flag; false if cancelled. Compiled for the widest vector
+    /// instructions the processor has (chosen at run time): the same operations at every
+    /// width, so the same bits.
+    fn kernel<S: Sense<W>, F: MotorFriction<W>>(&mut self, sensor: &mut S, friction: &F) -> bool {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the processor has AVX-512F (checked just above).
+                return unsafe { kernel_avx512(self, sensor, friction) };
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked just above).
+                return unsafe { kernel_avx2(self, sensor, friction) };
+            }
         }
+        self.kernel_body(sensor, friction)
     }
-    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
-}
 
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx512f")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn kernel_avx512<S: Sense<W>, F: MotorFriction<W>>(
-    model: &Model<W>,
-    data: &mut Data<W>,
-    sensor: &mut S,
-    friction: &F,
-    metrics: &mut Metrics<W>,
-    stops: &mut [Option<(usize, Divergence)>; WIDTH],
-    steps: usize,
-    control: &Control,
-) -> bool {
-    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
-}
-
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn kernel_avx2<S: Sense<W>, F: MotorFriction<W>>(
-    model: &Model<W>,
-    data: &mut Data<W>,
-    sensor: &mut S,
-    friction: &F,
-    metrics: &mut Metrics<W>,
-    stops: &mut [Option<(usize, Divergence)>; WIDTH],
-    steps: usize,
-    control: &Control,
-) -> bool {
-    kernel_body(model, data, sensor, friction, metrics, stops, steps, control)
-}
-
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn kernel_body<S: Sense<W>, F: MotorFriction<W>>(
-    model: &Model<W>,
-    data: &mut Data<W>,
-    sensor: &mut S,
-    friction: &F,
-    metrics: &mut Metrics<W>,
-    stops: &mut [Option<(usize, Divergence)>; WIDTH],
-    steps: usize,
-    control: &Control,
-) -> bool {
-    while data.periods < steps && W::any(data.live) {
-        if data.periods > 0 && control.cancel.load(Ordering::Relaxed) {
-            return false;
+    #[inline(always)]
+    fn kernel_body<S: Sense<W>, F: MotorFriction<W>>(&mut self, sensor: &mut S, friction: &F) -> bool {
+        let stops = &mut self.stops;
+        while self.data.periods < self.steps && W::any(self.data.live) {
+            if self.data.periods > 0 && self.control.cancel.load(Ordering::Relaxed) {
+                return false;
+            }
+            let until = (self.data.periods + CANCEL_CHECK).min(self.steps);
+            advance(self.model, &mut self.data, sensor, friction, &mut self.metrics, until, &mut |lane, steps, d| {
+                stops[lane] = Some((steps, d))
+            });
         }
-        let until = (data.periods + CANCEL_CHECK).min(steps);
-        advance(model, data, sensor, friction, metrics, until, &mut |lane, steps, d| stops[lane] = Some((steps, d)));
+        true
     }
-    true
 }
 
 /// Sensor models of runs side by side, each measuring its own lane (their noise generators

@@ -179,9 +179,10 @@ pub struct Wide<const N: usize>(pub [f64; N]);
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub struct WideMask<const N: usize>(pub [bool; N]);
 
+/// `impl $trait for $ty<N>`: the operation lane by lane.
 macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const N: usize> $trait for Wide<N> {
+    ($ty:ident, $trait:ident, $method:ident, $op:tt) => {
+        impl<const N: usize> $trait for $ty<N> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, other: Self) -> Self {
@@ -189,15 +190,17 @@ macro_rules! lanewise {
                 for i in 0..N {
                     out[i] = self.0[i] $op other.0[i];
                 }
-                Wide(out)
+                $ty(out)
             }
         }
     };
 }
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
-lanewise!(Div, div, /);
+lanewise!(Wide, Add, add, +);
+lanewise!(Wide, Sub, sub, -);
+lanewise!(Wide, Mul, mul, *);
+lanewise!(Wide, Div, div, /);
+lanewise!(WideMask, BitAnd, bitand, &);
+lanewise!(WideMask, BitOr, bitor, |);
 
 macro_rules! lanewise_assign {
     ($trait:ident, $method:ident, $op:tt) => {
@@ -222,24 +225,6 @@ impl<const N: usize> Neg for Wide<N> {
         Wide(self.0.map(|v| -v))
     }
 }
-
-macro_rules! maskwise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const N: usize> $trait for WideMask<N> {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, other: Self) -> Self {
-                let mut out = self.0;
-                for i in 0..N {
-                    out[i] = self.0[i] $op other.0[i];
-                }
-                WideMask(out)
-            }
-        }
-    };
-}
-maskwise!(BitAnd, bitand, &);
-maskwise!(BitOr, bitor, |);
 
 impl<const N: usize> Not for WideMask<N> {
     type Output = Self;
