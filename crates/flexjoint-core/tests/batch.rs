@@ -151,3 +151,79 @@ fn cancelled_batch_leaves_rows_not_completed() {
     run_batch(&specs, &mut rows, &control);
     assert!(rows.iter().all(|r| !r.completed));
 }
+
+/// Every composition the loop knows, each as several runs whose parameters differ: the
+/// compositions land in groups of their own (some with fewer runs than a kernel's lanes).
+fn every_composition() -> Vec<RunSpec> {
+    use flexjoint_core::control::{DobInput, IsmcParams, MotorLaw, Switching};
+    use flexjoint_core::friction::Friction;
+    let quintic = Signal::new("reference.q_d", &[Term { kind: TermKind::Quintic, amplitude: 1.0, omega: 0.0, phase: 0.0, t0: 0.05, duration: 0.3 }]).unwrap();
+    let mut specs = Vec::new();
+    for i in 0..40 {
+        let mut s = spec(1e-3, 900);
+        s.plant.k = 90.0 + i as f64;
+        let c = &mut s.controller;
+        match i % 10 {
+            0 => {}
+            1 => c.motor = MotorLaw::Matched { kp: 2e3 + 10.0 * i as f64, r4: 0.5, r5: 0.0 },
+            2 => c.ismc = Some(IsmcParams { d_max: 110.0, switching: Switching::Sat { phi: 0.05 + 1e-3 * i as f64 } }),
+            3 => c.ismc = Some(IsmcParams { d_max: 0.0, switching: Switching::SuperTwisting { k1: 20.0, k2: 300.0 + i as f64 } }),
+            4 => {
+                c.dob = None;
+                c.gravity_ff = true;
+            }
+            5 => c.dob.as_mut().unwrap().input = DobInput::Measured,
+            6 => {
+                // A quintic reference under an actuator limit that clips: the conditioned paths.
+                c.reference = quintic;
+                c.tau_max = Some(60.0 + i as f64);
+                c.motor = MotorLaw::Paper { kp_prime: -2e3, kd: -40.0, kf: -1.0 };
+            }
+            7 => s.friction = Some(Friction { viscous: 0.5, coulomb: 2.0 + 0.1 * i as f64, speed: 0.05 }),
+            8 => s.sensor = SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 1 << 14, delay: 1 + i % 3, seed: i as u64 },
+            _ => c.dob.as_mut().unwrap().order = 1 + i % 5,
+        }
+        specs.push(s);
+    }
+    specs
+}
+
+/// The single run of `s` through the one-run engine, with the sensor and friction the batch has.
+fn single_with_everything(s: &RunSpec) -> (flexjoint_core::MetricsSummary, usize) {
+    let mut metrics = Metrics::new(s.window_start, s.sim.ts);
+    let outcome = flexjoint_core::batch::run_one(s, &mut metrics).unwrap();
+    (metrics.summary(), outcome.steps)
+}
+
+#[test]
+fn every_composition_s_rows_equal_single_runs() {
+    let specs = every_composition();
+    validate(specs.as_slice()).unwrap();
+    let mut rows = vec![RunRow::default(); specs.len()];
+    run_batch(specs.as_slice(), &mut rows, &Control::default());
+    let mut clipped = false;
+    for (i, (row, s)) in rows.iter().zip(&specs).enumerate() {
+        let (m, steps) = single_with_everything(s);
+        assert!(row.completed && row.steps == steps && same(&row.metrics, &m), "run {i}: {row:?} vs {m:?}");
+        clipped |= s.controller.tau_max.is_some_and(|limit| m.peak_tau_m >= limit);
+    }
+    assert!(clipped, "the actuator limit must clip in some run, or its conditioned path goes untested");
+}
+
+#[cfg(feature = "parallel")]
+#[test]
+fn rows_do_not_depend_on_the_number_of_threads() {
+    let specs: Vec<RunSpec> = every_composition().into_iter().cycle().take(300).collect();
+    let rows_on = |threads: usize| {
+        let mut rows = vec![RunRow::default(); specs.len()];
+        flexjoint_core::batch::run_batch_threads(specs.as_slice(), &mut rows, &Control::default(), threads).unwrap();
+        rows
+    };
+    let one = rows_on(1);
+    for threads in [2, 4] {
+        let rows = rows_on(threads);
+        for (i, (a, b)) in one.iter().zip(&rows).enumerate() {
+            assert!(a.completed && b.completed && a.steps == b.steps && same(&a.metrics, &b.metrics), "run {i} on {threads} threads");
+        }
+    }
+}
