@@ -56,3 +56,7 @@ class BatchJob:
         """Asks the running batch to stop; runs not finished come back with ``completed = False``."""
     def run(self, threads: int = 0) -> dict[str, Any]:
         """Runs the batch: numpy arrays, one entry per run (metrics, steps, completed, divergence)."""
+
+def _elementary(name: str, x: npt.NDArray[np.float64], width: int) -> npt.NDArray[np.float64]:
+    """The core's own ``sin``, ``cos`` or ``tanh`` of every element of ``x``, evaluated at lane
+    width 1, 4 or 8 (private: the accuracy tests)."""

@@ -1,25 +1,27 @@
-//! Elementary functions that work with and without `std` (libm when `no_std`).
+//! Elementary functions of the loop, the same bits with and without `std`.
+//!
+//! `sin`, `cos` and `tanh` are the crate's own (`lane::sine`, `lane::tanh`: FreeBSD msun's and
+//! Cephes' algorithms over exact operations only), not the platform's: the std build (glibc's
+//! libm) and the no_std build (the libm crate) gave different bits, and a batch lane must equal
+//! its single run. `sqrt` and `round` are exact in IEEE 754 (correctly rounded, resp. exact), so
+//! the platform's and libm's agree and stay.
 
-#[cfg(feature = "std")]
+/// sin x within 1 ulp (T-eq. 56).
 #[inline(always)]
 pub fn sin(x: f64) -> f64 {
-    x.sin()
-}
-#[cfg(not(feature = "std"))]
-#[inline(always)]
-pub fn sin(x: f64) -> f64 {
-    libm::sin(x)
+    crate::lane::sin(x)
 }
 
-#[cfg(feature = "std")]
+/// cos x within 1 ulp (T-eq. 56).
 #[inline(always)]
 pub fn cos(x: f64) -> f64 {
-    x.cos()
+    crate::lane::cos(x)
 }
-#[cfg(not(feature = "std"))]
+
+/// tanh x (T-eq. 57).
 #[inline(always)]
-pub fn cos(x: f64) -> f64 {
-    libm::cos(x)
+pub fn tanh(x: f64) -> f64 {
+    crate::lane::tanh(x)
 }
 
 #[cfg(feature = "std")]
@@ -31,17 +33,6 @@ pub fn sqrt(x: f64) -> f64 {
 #[inline(always)]
 pub fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
-}
-
-#[cfg(feature = "std")]
-#[inline(always)]
-pub fn tanh(x: f64) -> f64 {
-    x.tanh()
-}
-#[cfg(not(feature = "std"))]
-#[inline(always)]
-pub fn tanh(x: f64) -> f64 {
-    libm::tanh(x)
 }
 
 #[cfg(feature = "std")]

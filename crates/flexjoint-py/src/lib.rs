@@ -4,6 +4,7 @@
 //! as `RuntimeError`, never a crash.
 
 mod batch;
+mod elementary;
 mod spec;
 
 use flexjoint_core::batch::RunSpec;
@@ -237,5 +238,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<CoreController>()?;
     m.add_class::<batch::BatchJob>()?;
+    m.add_function(wrap_pyfunction!(elementary::elementary, m)?)?;
     Ok(())
 }

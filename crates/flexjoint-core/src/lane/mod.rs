@@ -16,6 +16,12 @@
 //! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
 //! run time.
 
+pub mod sine;
+pub mod tanh;
+
+pub use sine::{cos, sin};
+pub use tanh::tanh;
+
 use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
 /// A number type the loop can run on: one run (`f64`) or several side by side.
