@@ -33,9 +33,14 @@ test-rust:
 	cargo test -p flexjoint-core --release
 	cargo test -p flexjoint-bench --release --lib   # the flat reference loop is the engine, bit for bit
 
-# The core without std, as on a microcontroller (the no_std build: libm's sine).
+# The core without std, as on a microcontroller, and the paper's run in both builds: the same
+# bits in every period (the crate's own sin, cos and tanh; docs/deploy.md, "std and no_std").
+BITS := target/paper_run_bits.std
 test-embedded:
 	cargo build -p flexjoint-core --no-default-features --release
+	rm -f $(BITS)
+	cargo run -q --release -p flexjoint-core --example paper_run_bits -- $(BITS)
+	cargo run -q --release -p flexjoint-core --example paper_run_bits --no-default-features -- $(BITS)
 
 c-examples:
 	cargo build -p flexjoint-c --release

@@ -7,6 +7,9 @@
 //! that both give bit-identical states and metrics, so the yardstick measures the same work.
 
 use flexjoint_core::control::MotorLaw;
+// The engine's sine (crates/flexjoint-core/src/lane/sine.rs): the yardstick computes what the
+// engine computes, and a batch lane what a single run does.
+use flexjoint_core::math::sin;
 use flexjoint_core::{Controller, ControllerConfig, Disturbances, PlantParams, SimConfig};
 
 /// The paper's closed loop with both disturbances: plant and model of Table 2, q_d = 1 rad
@@ -163,10 +166,10 @@ pub fn flat_loop_logged(p: &FlatParams, mut log: impl FnMut(&[f64; 13])) -> Flat
     let mut prev: Option<(f64, f64)> = None;
     let deriv = |x: &[f64; 4], tau_m: f64, tt: f64| -> [f64; 4] {
         // Both disturbances have the same sine argument: one sine, two amplitudes.
-        let s = (p.omega * (tt - 0.0) + 0.0).sin();
+        let s = sin(p.omega * (tt - 0.0) + 0.0);
         let (tau_f, tau_ext) = (p.f_amp * s, p.e_amp * s);
         let tau = p.k * (x[2] - x[0]) + p.d * (x[3] - x[1]);
-        [x[1], (tau + tau_ext - p.mgl * x[0].sin()) * p.inv_m, x[3], (tau_m + tau_f - tau) * p.inv_b]
+        [x[1], (tau + tau_ext - p.mgl * sin(x[0])) * p.inv_m, x[3], (tau_m + tau_f - tau) * p.inv_b]
     };
     let mut steps = p.steps;
     for k in 0..p.steps {

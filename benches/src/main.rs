@@ -2,10 +2,13 @@
 //! engine (full trajectory log in a fresh or a reused buffer; metrics only) on the paper's
 //! closed loop, proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods,
 //! interleaved round by round so that the ratios compare like with like; then one controller
-//! step alone. Prints one JSON object (medians, ns per control period).
+//! step alone. Prints one JSON object (medians, ns per control period). `flexjoint-bench ROUNDS
+//! sine` times the loop's sine instead (`sine.rs`).
 
 use std::hint::black_box;
 use std::time::Instant;
+
+mod sine;
 
 use flexjoint_bench::{flat_loop, flat_loop_into, Setup};
 use flexjoint_core::sim::TrajectoryLog;
@@ -21,6 +24,10 @@ fn main() {
     // For profiling one variant alone: `flexjoint-bench ROUNDS flat|flat_log|log|metrics|reused`.
     let only = std::env::args().nth(2).unwrap_or_default();
     let on = |name: &str| only.is_empty() || only == name;
+    if only == "sine" {
+        sine::main(rounds);
+        return;
+    }
     if only == "batch" {
         // Profiling aid: the batch engine alone, 2,000 runs (or the third argument) of 10 s at
         // Ts = 1e-3 s, plant.K varied.

@@ -243,15 +243,10 @@ fn column(v: &[f64; MAX_ORDER]) -> SMatrix<f64, MAX_ORDER, 1> {
     SMatrix::<f64, MAX_ORDER, 1>::from_column_slice(v)
 }
 
-/// Matrix exponential: nalgebra's Padé implementation where `std` is available.
-#[cfg(feature = "std")]
-fn expm(m: &Augmented) -> Augmented {
-    m.exp()
-}
-
-/// Matrix exponential without `std`, where nalgebra offers none: scaling and squaring with a
-/// Taylor series of 20 terms on the scaled matrix (norm <= 1/2), accurate to rounding.
-#[cfg(not(feature = "std"))]
+/// Matrix exponential, the same in the std and no_std builds (nalgebra's Padé `exp` needs std,
+/// and gave other last bits, so the two builds designed different filters): scaling and
+/// squaring with a Taylor series of 20 terms on the scaled matrix (norm <= 1/2), accurate to
+/// rounding.
 fn expm(m: &Augmented) -> Augmented {
     let norm = m.abs().row_sum().max();
     let mut squarings = 0;

@@ -2,6 +2,7 @@
 //! from sines evaluated apart (as a batch does), bit for bit where the sums agree term by term.
 
 use flexjoint_core::disturbance::SharedSines;
+use flexjoint_core::math::sin;
 use flexjoint_core::{Disturbances, Signal, Term, TermKind};
 
 fn term(kind: TermKind, amplitude: f64, omega: f64, phase: f64, t0: f64) -> Term {
@@ -75,7 +76,7 @@ fn mixed_terms_match_signal_value_to_rounding() {
         assert_eq!(from_sines(&shared, t).map(f64::to_bits), [f, e].map(f64::to_bits), "from its sines at t = {t}");
     }
     // Before a term's start it contributes nothing.
-    assert_eq!(shared.at(0.1), [2.0 + 107.0 * (0.5f64).sin(), 10.0 * (0.5f64).sin()]);
+    assert_eq!(shared.at(0.1), [2.0 + 107.0 * sin(0.5), 10.0 * sin(0.5)]);
 }
 
 #[test]
@@ -91,7 +92,11 @@ fn sharing_needs_equal_sine_arguments() {
 fn the_papers_disturbances_are_100_and_10_sin_5t() {
     let d = Disturbances::paper_both();
     for t in times() {
-        assert_eq!(d.tau_f.value(t), 100.0 * (5.0 * t).sin(), "tau_f at t = {t}");
-        assert_eq!(d.tau_ext.value(t), 10.0 * (5.0 * t).sin(), "tau_ext at t = {t}");
+        // The loop's own sine, bit for bit (the same in the std and no_std builds) ...
+        assert_eq!(d.tau_f.value(t).to_bits(), (100.0 * sin(5.0 * t)).to_bits(), "tau_f at t = {t}");
+        assert_eq!(d.tau_ext.value(t).to_bits(), (10.0 * sin(5.0 * t)).to_bits(), "tau_ext at t = {t}");
+        // ... which is the platform's sine to within 1 ulp.
+        let (ours, platform) = (sin(5.0 * t), (5.0 * t).sin());
+        assert!(ours.to_bits().abs_diff(platform.to_bits()) <= 1 || ours == platform, "sin 5t at t = {t}: {ours:e} vs {platform:e}");
     }
 }
