@@ -16,8 +16,11 @@
 //! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
 //! run time.
 
-mod platform;
-pub use platform::{cos, sin, tanh};
+pub mod sine;
+pub mod tanh;
+
+pub use sine::{cos, sin};
+pub use tanh::tanh;
 
 use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};
 
