@@ -23,7 +23,7 @@ use crate::control::{ControllerModel, ControllerShape};
 use crate::disturbance::{SharedSines, SinesShape};
 use crate::error::ConfigError;
 use crate::friction::{Friction, MotorFriction, NoFriction};
-use crate::lane::{Lane, Wide, WideMask};
+use crate::lane::{Lane, Wide};
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, States};
 use crate::sensor::{Ideal, Sense, Sensor};
@@ -121,12 +121,54 @@ pub fn run_batch_threads(
     Ok(())
 }
 
-/// Runs side by side in one kernel: eight lanes of f64, the width of an AVX-512 register and
-/// two AVX2 registers.
-pub const WIDTH: usize = 8;
+/// The most runs one kernel steps side by side (eight, in an AVX-512 register).
+pub const MAX_WIDTH: usize = 8;
 
-/// The number type of the batch's lanes.
-type W = Wide<WIDTH>;
+/// The vector instructions the kernels use, chosen at run time: AVX-512F (eight runs in a
+/// register), AVX2 (four), or none (four runs as plain arrays). Every choice computes the
+/// scalar operations lane by lane, so the rows do not depend on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    Avx512,
+    Avx2,
+    Portable,
+}
+
+impl Isa {
+    fn detect() -> Isa {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Portable
+    }
+
+    /// Runs side by side in one kernel.
+    fn width(self) -> usize {
+        match self {
+            Isa::Avx512 => 8,
+            Isa::Avx2 | Isa::Portable => 4,
+        }
+    }
+
+    /// [`run_lanes`] on this instruction set's lanes.
+    fn run_lanes(self, runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
+        match self {
+            #[cfg(all(target_arch = "x86_64", feature = "std"))]
+            // SAFETY: `detect` found AVX-512F on this processor.
+            Isa::Avx512 => unsafe { run_lanes_avx512(runs, control) },
+            #[cfg(all(target_arch = "x86_64", feature = "std"))]
+            // SAFETY: `detect` found AVX2 on this processor.
+            Isa::Avx2 => unsafe { run_lanes_avx2(runs, control) },
+            _ => run_lanes::<Wide<4>>(runs, control),
+        }
+    }
+}
 
 /// What must agree for runs to step side by side (their parameters may differ): the blocks of
 /// the controller and their kinds, the kinds of the disturbances' terms, the time grid, and
@@ -189,7 +231,7 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             friction: spec.friction_model(),
         });
     }
-    // Runs of one composition, in order of index, step WIDTH at a time.
+    // Runs of one composition, in order of index, step side by side.
     let mut groups: Vec<(Composition, Vec<usize>)> = Vec::new();
     for (i, run) in built.iter().enumerate() {
         let composition = run.composition();
@@ -198,10 +240,11 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             None => groups.push((composition, alloc::vec![i])),
         }
     }
+    let isa = Isa::detect();
     for (_, members) in &groups {
-        for chunk in members.chunks(WIDTH) {
+        for chunk in members.chunks(isa.width()) {
             let lanes: Vec<&Built> = chunk.iter().map(|&i| &built[i]).collect();
-            let Some(results) = run_lanes(&lanes, control) else { return };
+            let Some(results) = isa.run_lanes(&lanes, control) else { return };
             for (run, result) in lanes.iter().zip(results) {
                 rows[run.row] = result;
             }
@@ -210,31 +253,48 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
     }
 }
 
-/// Runs up to WIDTH runs of one composition side by side; the lanes beyond them repeat the
-/// first run and are not live. None if the batch was cancelled.
-fn run_lanes(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
+/// The kernel compiled with the vector instructions `$features` enable, on lanes `$lane`.
+macro_rules! run_lanes_with {
+    ($name:ident, $features:literal, $lane:ty) => {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        #[target_feature(enable = $features)]
+        unsafe fn $name(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
+            run_lanes::<$lane>(runs, control)
+        }
+    };
+}
+run_lanes_with!(run_lanes_avx512, "avx512f", crate::lane::x86::F64x8);
+run_lanes_with!(run_lanes_avx2, "avx2", crate::lane::x86::F64x4);
+
+/// Runs up to `L::WIDTH` runs of one composition side by side; the lanes beyond them repeat
+/// the first run and are not live. None if the batch was cancelled.
+#[inline(always)]
+fn run_lanes<L: Lane>(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
     let lane = |i: usize| runs[i.min(runs.len() - 1)];
     let first = runs[0];
-    let model = Model::<W> {
+    let model = Model::<L> {
         plant: PlantParams::stack(|i| &lane(i).plant).rates(),
         controller: ControllerModel::stack(|i| &lane(i).controller),
         disturbances: SharedSines::stack(|i| &lane(i).disturbances),
         ts: first.sim.ts,
         substeps: first.sim.substeps,
-        max_abs: W::from_fn(|i| lane(i).sim.max_abs),
+        max_abs: L::from_fn(|i| lane(i).sim.max_abs),
     };
-    let mut data = Data::start(core::array::from_fn(|c| W::from_fn(|i| lane(i).sim.x0[c])));
-    data.live = WideMask(core::array::from_fn(|i| i < runs.len()));
-    let metrics = Metrics::lanes(W::from_fn(|i| lane(i).window_start), first.sim.ts);
-    let mut run = Lanes { model: &model, data, metrics, stops: [None; WIDTH], steps: first.sim.steps, control };
+    let mut data = Data::start(core::array::from_fn(|c| L::from_fn(|i| lane(i).sim.x0[c])));
+    // The lanes beyond the runs are dead from the start: every comparison with a NaN bound
+    // is false, and they never count.
+    data.live = L::from_fn(|i| if i < runs.len() { 0.0 } else { f64::NAN }).eq(L::splat(0.0));
+    let metrics = Metrics::lanes(L::from_fn(|i| lane(i).window_start), first.sim.ts);
+    let mut run = Lanes { model: &model, data, metrics, stops: [None; MAX_WIDTH], steps: first.sim.steps, control };
+    let friction = || Friction::<L>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
     let finished = match (&first.sensor, &first.friction) {
         (None, None) => run.kernel(&mut Ideal, &NoFriction),
-        (None, Some(_)) => run.kernel(&mut Ideal, &Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"))),
-        (Some(_), friction) => {
-            let mut sensors = SensorLanes((0..WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect());
-            match friction {
+        (None, Some(_)) => run.kernel(&mut Ideal, &friction()),
+        (Some(_), with_friction) => {
+            let mut sensors = SensorLanes((0..L::WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect());
+            match with_friction {
                 None => run.kernel(&mut sensors, &NoFriction),
-                Some(_) => run.kernel(&mut sensors, &Friction::<W>::stack(|i| lane(i).friction.as_ref().expect("one composition"))),
+                Some(_) => run.kernel(&mut sensors, &friction()),
             }
         }
     };
@@ -253,55 +313,24 @@ fn run_lanes(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
     )
 }
 
-/// WIDTH runs side by side as the kernel steps them: the loop's model and data, the metrics,
-/// where each lane stopped, and the batch's cancel flag.
-struct Lanes<'a> {
-    model: &'a Model<W>,
-    data: Data<W>,
-    metrics: Metrics<W>,
-    stops: [Option<(usize, Divergence)>; WIDTH],
+/// Runs side by side as the kernel steps them: the loop's model and data, the metrics, where
+/// each lane stopped, and the batch's cancel flag.
+struct Lanes<'a, L: Lane> {
+    model: &'a Model<L>,
+    data: Data<L>,
+    metrics: Metrics<L>,
+    stops: [Option<(usize, Divergence)>; MAX_WIDTH],
     steps: usize,
     control: &'a Control,
 }
 
-/// The kernel compiled with the vector instructions `$features` enable (LLVM widens the lanes'
-/// operations to them; no fused multiply-add, which needs `fma` and an explicit call).
-macro_rules! kernel_with {
-    ($name:ident, $features:literal) => {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        #[target_feature(enable = $features)]
-        unsafe fn $name<S: Sense<W>, F: MotorFriction<W>>(run: &mut Lanes, sensor: &mut S, friction: &F) -> bool {
-            run.kernel_body(sensor, friction)
-        }
-    };
-}
-kernel_with!(kernel_avx512, "avx512f");
-kernel_with!(kernel_avx2, "avx2");
-
-impl Lanes<'_> {
-    /// The closed loop of [`crate::sim::advance`] on WIDTH lanes to `steps`, in pieces between
-    /// which it looks at the cancel flag; false if cancelled. Compiled for the widest vector
-    /// instructions the processor has (chosen at run time): the same operations at every
-    /// width, so the same bits.
-    fn kernel<S: Sense<W>, F: MotorFriction<W>>(&mut self, sensor: &mut S, friction: &F) -> bool {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        {
-            if std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the processor has AVX-512F (checked just above).
-                return unsafe { kernel_avx512(self, sensor, friction) };
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2 (checked just above).
-                return unsafe { kernel_avx2(self, sensor, friction) };
-            }
-        }
-        self.kernel_body(sensor, friction)
-    }
-
+impl<L: Lane> Lanes<'_, L> {
+    /// The closed loop of [`crate::sim::advance`] on the lanes to `steps`, in pieces between
+    /// which it looks at the cancel flag; false if cancelled.
     #[inline(always)]
-    fn kernel_body<S: Sense<W>, F: MotorFriction<W>>(&mut self, sensor: &mut S, friction: &F) -> bool {
+    fn kernel<S: Sense<L>, F: MotorFriction<L>>(&mut self, sensor: &mut S, friction: &F) -> bool {
         let stops = &mut self.stops;
-        while self.data.periods < self.steps && W::any(self.data.live) {
+        while self.data.periods < self.steps && L::any(self.data.live) {
             if self.data.periods > 0 && self.control.cancel.load(Ordering::Relaxed) {
                 return false;
             }
@@ -318,17 +347,14 @@ impl Lanes<'_> {
 /// are per run).
 struct SensorLanes(Vec<Sensor>);
 
-impl Sense<W> for SensorLanes {
+impl<L: Lane> Sense<L> for SensorLanes {
     #[inline]
-    fn measure(&mut self, x: &States<W>) -> States<W> {
-        let mut y = *x;
-        for (i, sensor) in self.0.iter_mut().enumerate() {
-            let measured = sensor.measure(&core::array::from_fn(|c| x[c].lane(i)));
-            for c in 0..4 {
-                y[c].0[i] = measured[c];
-            }
+    fn measure(&mut self, x: &States<L>) -> States<L> {
+        let mut measured = [[0.0; 4]; MAX_WIDTH];
+        for (i, (sensor, y)) in self.0.iter_mut().zip(&mut measured).enumerate() {
+            *y = sensor.measure(&core::array::from_fn(|c| x[c].lane(i)));
         }
-        y
+        core::array::from_fn(|c| L::from_fn(|i| measured[i][c]))
     }
 }
 

@@ -11,7 +11,7 @@ use crate::disturbance::SharedSines;
 use crate::friction::{MotorFriction, NoFriction};
 use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
-use crate::integrate::{rk4_step_inputs, stage_times};
+use crate::integrate::{rk4_step_inputs, stage_times, RightHandSide};
 use crate::lane::Lane;
 use crate::plant::{PlantParams, PlantRates, State, States};
 #[cfg(feature = "std")]
@@ -281,14 +281,9 @@ fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_
         for _ in 0..substeps {
             // Both disturbances once per distinct RK4 stage time (t_j, t_j + h/2, t_j + h), each
             // just before the first stage that needs it.
-            let times = stage_times(t + j * h, h);
+            let substep = Substep { model, friction, tau_m: out.tau_m, times: stage_times(t + j * h, h) };
             j += 1.0;
-            x = rk4_step_inputs(
-                |stage| model.disturbances.at(times[stage]),
-                |d, xx| model.plant.derivative(xx, out.tau_m, friction.added_to(d[0], xx[3]), d[1]),
-                &x,
-                h,
-            );
+            x = rk4_step_inputs(&substep, &x, h);
         }
         k += 1;
         let inside = x.iter().fold(L::mask_splat(true), |all, v| all & v.abs().le(model.max_abs));
@@ -303,6 +298,28 @@ fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_
     }
     data.x = x;
     data.periods = k;
+}
+
+/// One RK4 substep of the plant (eq. 1) with the torque held: the disturbances at the stage
+/// times (computed once per time), motor friction added to tau_f.
+struct Substep<'a, L: Lane, F> {
+    model: &'a Model<L>,
+    friction: &'a F,
+    tau_m: L,
+    times: [f64; 3],
+}
+
+impl<L: Lane, F: MotorFriction<L>> RightHandSide<L, 4> for Substep<'_, L, F> {
+    /// (tau_f, tau_ext).
+    type Input = [L; 2];
+    #[inline(always)]
+    fn input(&self, stage: usize) -> [L; 2] {
+        self.model.disturbances.at(self.times[stage])
+    }
+    #[inline(always)]
+    fn rates(&self, d: &[L; 2], x: &States<L>) -> States<L> {
+        self.model.plant.derivative(x, self.tau_m, self.friction.added_to(d[0], x[3]), d[1])
+    }
 }
 
 /// Tells `stopped` of every lane of `lanes`: the first of `values` (signals from

@@ -18,6 +18,8 @@
 
 pub mod sine;
 pub mod tanh;
+#[cfg(target_arch = "x86_64")]
+pub mod x86;
 
 pub use sine::{cos, sin};
 pub use tanh::tanh;
