@@ -9,6 +9,8 @@ disturbances, `scenarios/paper/proposed_both.toml`. Rows:
   them; reused buffers) and with metrics only, Ts = 1e-4 s, 100,000 periods, interleaved round
   by round, medians (`target/release/flexjoint-bench`);
 - one controller step alone (Rust), and `flexjoint.Controller.step` called from Python;
+- the loop's own sine (`flexjoint-bench ROUNDS sine`): ns per value against the platform's
+  `f64::sin`, one at a time and per lane of `Wide<4>` and `Wide<8>`;
 - one step through the C ABI, timed from C (`examples/c/bench_step.c`, compiled here with the
   system C compiler against the static library): the guarded controller of the ABI, as a
   ratio to the Rust step above; the static library's size and the controller's footprint;
@@ -138,6 +140,21 @@ def batch(threads: int, n: int) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+def sine_rows(row, sine: dict) -> None:
+    """The loop's sine (T-eq. 56) against the platform's, per value, in the same run."""
+    platform_ns = sine["platform_sin_ns"]
+    where = f"{sine['values']} arguments uniform in [-50, 50]"
+    row("sin: the platform's f64::sin (Rust)", f"{platform_ns:.1f} ns/value", platform_ns * 1e-9, where)
+    labels = {"sin_f64": "sin: the loop's own, one at a time (f64)", "sin_wide4": "sin: the loop's own, Wide<4>, per lane",
+              "sin_wide8": "sin: the loop's own, Wide<8>, per lane",
+              "sin_wide4_avx2": "sin: the loop's own, Wide<4> compiled for AVX2, per lane",
+              "sin_wide8_avx2": "sin: the loop's own, Wide<8> compiled for AVX2, per lane"}
+    for key, label in labels.items():
+        if f"{key}_ns" in sine:
+            ns = sine[f"{key}_ns"]
+            row(label, f"{ns:.1f} ns/value", ns * 1e-9, f"{ns / platform_ns:.2f}x the platform's sine; the same bits at every width")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer rounds and runs (a smoke test, not for the docs)")
@@ -177,6 +194,7 @@ def main() -> None:
                  "flexjoint_controller_footprint(), the bytes one handle owns"))
     py_step = controller_step_python(scenario)
     row("flexjoint.Controller.step from Python", f"{py_step * 1e6:.2f} us/call", py_step, "per call, no plant")
+    sine_rows(row, rust_bench(str(rounds), "sine"))
 
     # Fresh processes, 1 and 2 threads alternated three times; the median run of each counts
     # (neighbours on a shared machine disturb single runs).

@@ -8,9 +8,11 @@
 //! one path:
 //!
 //! - the argument is reduced by pi/2 for every |x| < 2^20 pi/2 (msun switches between several
-//!   reductions by size), with pi/2 cut into three 33-bit parts and a tail (Cody-Waite), the
-//!   differences carried exactly by TwoSum; the quadrant is rounded arithmetically;
-//! - both kernels are evaluated and the quadrant selects one, with its sign;
+//!   reductions by size): pi/2 in two parts (Cody-Waite), or, for the lanes close to a multiple
+//!   of pi/2, in three 33-bit parts and a tail with the differences carried exactly by TwoSum;
+//!   the quadrant is rounded arithmetically;
+//! - the quadrant selects a kernel and its sign lane by lane (both kernels are evaluated only
+//!   when the lanes need different ones);
 //! - the few lanes outside (huge |x|, where msun uses Payne-Hanek reduction, and inf, NaN) are
 //!   handed lane by lane to `libm::sin` / `libm::cos`, the same call for every width.
 //!
@@ -26,10 +28,16 @@ const INVPIO2: f64 = 6.36619772367581382433e-01;
 /// pi/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T: three parts of 33 bits (so n * part is exact for
 /// |n| <= 2^20) and the rest (e_rem_pio2.c: pio2_1, pio2_2, pio2_3, pio2_3t).
 const PIO2_1: f64 = 1.57079632673412561417e+00; // 0x3FF921FB_54400000
+/// pi/2 - PIO2_1 (e_rem_pio2.c: pio2_1t), for the one-round reduction.
+const PIO2_1T: f64 = 6.07710050650619224932e-11; // 0x3DD0B461_1A626331
 const PIO2_2: f64 = 6.07710050630396597660e-11; // 0x3DD0B461_1A600000
 const PIO2_3: f64 = 2.02226624871116645580e-21; // 0x3BA3198A_2E000000
 const PIO2_3T: f64 = 8.47842766036889956997e-32; // 0x397B839A_252049C1
 
+/// The one-round reduction is used where |hi| CLOSE >= |x|: e_rem_pio2.c takes its second round
+/// when the exponents of x and of the reduced argument differ by more than 16, which implies
+/// |hi| 2^15 < |x|.
+const CLOSE: f64 = 32768.0;
 /// Below this |x| the reduction above is exact (|n| <= 2^20): 2^20 pi/2 rounded down to the
 /// bound msun's __rem_pio2 uses for its "medium" case (0x413921FB_00000000 = 1,647,099).
 pub const REDUCTION_LIMIT: f64 = 1_647_099.0;
@@ -57,10 +65,8 @@ const C6: f64 = -1.13596475577881948265e-11; // 0xBDA8FAE9_BE8838D4
 #[inline(always)]
 pub fn sin<L: Lane>(x: L) -> L {
     let y = reduce(x);
-    let (s, c) = (sin_kernel(y.hi, y.lo), cos_kernel(y.hi, y.lo));
     // Quadrant n mod 4 as m in {-2, ..., 2}: 0 -> s, 1 -> c, 2 -> -s, 3 -> -c.
-    let odd = y.m.abs().eq(L::splat(1.0));
-    let v = L::select(odd, c, s);
+    let v = kernel(y.m.abs().eq(L::splat(1.0)), y.hi, y.lo);
     let negative = y.m.lt(L::splat(-0.5)) | y.m.gt(L::splat(1.5));
     let v = L::select(negative, -v, v);
     let v = L::select(x.abs().lt(L::splat(TINY)), x, v);
@@ -71,13 +77,24 @@ pub fn sin<L: Lane>(x: L) -> L {
 #[inline(always)]
 pub fn cos<L: Lane>(x: L) -> L {
     let y = reduce(x);
-    let (s, c) = (sin_kernel(y.hi, y.lo), cos_kernel(y.hi, y.lo));
     // 0 -> c, 1 -> -s, 2 -> -c, 3 -> s.
-    let odd = y.m.abs().eq(L::splat(1.0));
-    let v = L::select(odd, s, c);
+    let v = kernel(!y.m.abs().eq(L::splat(1.0)), y.hi, y.lo);
     let negative = y.m.gt(L::splat(0.5)) | y.m.lt(L::splat(-1.5));
     let v = L::select(negative, -v, v);
     outside(x, v, libm::cos)
+}
+
+/// cos(hi + lo) where `use_cos`, else sin(hi + lo). Each lane gets the kernel it needs; when
+/// all lanes need the same one (always, for one run), only that one is evaluated.
+#[inline(always)]
+fn kernel<L: Lane>(use_cos: L::Mask, hi: L, lo: L) -> L {
+    if L::all(use_cos) {
+        cos_kernel(hi, lo)
+    } else if !L::any(use_cos) {
+        sin_kernel(hi, lo)
+    } else {
+        L::select(use_cos, cos_kernel(hi, lo), sin_kernel(hi, lo))
+    }
 }
 
 /// The lanes the reduction does not cover (|x| >= [`REDUCTION_LIMIT`], inf, NaN) through the
@@ -105,13 +122,32 @@ fn reduce<L: Lane>(x: L) -> Reduced<L> {
     let n = (x * L::splat(INVPIO2) + toint) - toint;
     // Exact: n * PIO2_1 has at most 53 bits, and x is within a factor 2 of it (Sterbenz).
     let r = x - n * L::splat(PIO2_1);
+    // One more part of pi/2 is enough (85 bits, e_rem_pio2.c's first round) unless x is close
+    // to a multiple of pi/2: then, lane by lane, the full three-part reduction.
+    let w = n * L::splat(PIO2_1T);
+    let hi = r - w;
+    let lo = (r - hi) - w;
+    let close = (hi.abs() * L::splat(CLOSE)).lt(x.abs());
+    let (hi, lo) = if L::any(close) {
+        let (hi3, lo3) = three_parts(r, n);
+        (L::select(close, hi3, hi), L::select(close, lo3, lo))
+    } else {
+        (hi, lo)
+    };
+    let m = n - L::splat(4.0) * ((n * L::splat(0.25) + toint) - toint);
+    Reduced { hi, lo, m }
+}
+
+/// r - n (PIO2_2 + PIO2_3 + PIO2_3T) as hi + lo, the differences carried exactly (TwoSum):
+/// good to far below an ulp of any reduced argument of |x| < 2^20 pi/2 (e_rem_pio2.c's
+/// third round covers the closest double to a multiple of pi/2 there).
+#[inline(always)]
+fn three_parts<L: Lane>(r: L, n: L) -> (L, L) {
     let (s, e2) = two_sum(r, -(n * L::splat(PIO2_2)));
     let (s, e3) = two_sum(s, -(n * L::splat(PIO2_3)));
     let tail = (e2 + e3) - n * L::splat(PIO2_3T);
     let hi = s + tail;
-    let lo = (s - hi) + tail;
-    let m = n - L::splat(4.0) * ((n * L::splat(0.25) + toint) - toint);
-    Reduced { hi, lo, m }
+    (hi, (s - hi) + tail)
 }
 
 /// a + b = s + e exactly (Knuth's TwoSum: any magnitudes, round to nearest).
@@ -155,6 +191,7 @@ mod tests {
         let published = [
             (INVPIO2, 0x3FE45F306DC9C883),
             (PIO2_1, 0x3FF921FB54400000),
+            (PIO2_1T, 0x3DD0B4611A626331),
             (PIO2_2, 0x3DD0B4611A600000),
             (PIO2_3, 0x3BA3198A2E000000),
             (PIO2_3T, 0x397B839A252049C1),
