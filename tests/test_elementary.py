@@ -130,9 +130,12 @@ def test_tanh_is_within_one_ulp_of_the_exact_value():
 
 
 def test_the_ulp_measure_itself():
-    # 1 + 2^-52 against exact 1: one ulp; 1 - 2^-53 against exact 1 - 2^-54 (binade below): 1 ulp.
+    # 1 + 2^-52 against exact 1: one ulp.
     assert ulps(np.array([1.0 + 2.0**-52]), np.array([1.0]), np.array([0.0]))[0] == 1.0
-    assert ulps(np.array([1.0 - 2.0**-53]), np.array([1.0]), np.array([-(2.0**-54)]))[0] == 1.0
+    # Exact 1 - 2^-54 (hi = 1, lo = -2^-54) is in the binade below 1, whose ulp is 2^-53:
+    # 1.0 is 0.5 ulp from it, 1 - 2^-52 is 1.5 ulp (0.75 if the ulp of 1 were taken).
+    exact = (np.array([1.0, 1.0]), np.array([-(2.0**-54)] * 2))
+    assert list(ulps(np.array([1.0, 1.0 - 2.0**-52]), *exact)) == [0.5, 1.5]
     assert ulps(np.array([5e-324]), np.array([0.0 + 1e-323]), np.array([0.0]))[0] == 1.0
 
 

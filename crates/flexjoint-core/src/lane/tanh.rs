@@ -106,22 +106,12 @@ fn exp_parts<L: Lane>(v: L) -> (L, L, L) {
 #[inline(always)]
 fn pow2<L: Lane>(mut k: L) -> L {
     let mut scale = L::splat(1.0);
-    for bit in [32.0, 16.0, 8.0, 4.0, 2.0, 1.0] {
+    for (bit, power) in [(32.0, 4294967296.0), (16.0, 65536.0), (8.0, 256.0), (4.0, 16.0), (2.0, 4.0), (1.0, 2.0)] {
         let set = k.ge(L::splat(bit));
-        scale = scale * L::select(set, L::splat(pow2_of(bit)), L::splat(1.0));
+        scale = scale * L::select(set, L::splat(power), L::splat(1.0));
         k = k - L::select(set, L::splat(bit), L::splat(0.0));
     }
     scale
-}
-
-fn pow2_of(bit: f64) -> f64 {
-    let mut p = 1.0;
-    let mut b = bit;
-    while b > 0.0 {
-        p *= 2.0;
-        b -= 1.0;
-    }
-    p
 }
 
 /// a b = p + e exactly (Dekker, with Veltkamp's split; no fused multiply-add).
