@@ -9,7 +9,7 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["simulate", "CoreController", "BatchJob"]
+__all__ = ["simulate", "CoreController", "BatchJob", "_elementary"]
 
 def simulate(
     scenario: dict[str, Any],
