@@ -25,7 +25,7 @@ def _uniform(rng: np.random.Generator, bound: float, n: int = N) -> np.ndarray:
 
 
 def sine_arguments() -> dict[str, np.ndarray]:
-    """Arguments by range; about 1.05 x 10^6 in all."""
+    """Arguments by range; 1,010,003 in all."""
     rng = np.random.default_rng(20261215)
     k = rng.integers(1, 1_000_000, 50_000).astype(np.float64)
     near = k * (np.pi / 2)  # the doubles nearest k pi/2: the reduction's hardest cancellations
