@@ -93,14 +93,15 @@ def test_divergence_is_reported_with_time_and_signal():
 
 
 def test_bad_core_input_is_a_value_error_not_a_crash():
-    spec = fj.scenario_from_dict({}).to_core()
-    spec["sim"]["x0"] = [0.0, 0.0, 0.0]
-    with pytest.raises(ValueError, match="sim.x0"):
-        _core.simulate(spec)
-    spec = fj.scenario_from_dict({}).to_core()
-    spec["controller"]["dob"]["order"] = 9
+    # The core reads the scenario's nested tables itself, with the schema's checks.
+    raw = fj.scenario_from_dict({}).to_toml_dict()
+    raw["sim"]["Ts"] = "fast"
+    with pytest.raises(ValueError, match="sim.Ts: expected float, got str 'fast'"):
+        _core.simulate(raw)
+    raw = fj.scenario_from_dict({}).to_toml_dict()
+    raw["controller"]["dob"]["order"] = 9
     with pytest.raises(ValueError, match=r"controller.dob.order = 9: allowed values are integers 1 ..= 6"):
-        _core.CoreController(spec)
+        _core.CoreController(raw)
     with pytest.raises(TypeError, match="scenario"):
         fj.simulate(42)
 

@@ -125,7 +125,7 @@ def test_trajectories_of_chosen_runs():
     ({"plant.K": [[1.0, 2.0]]}, r"expected a 1-D array"),
     ({"disturbance.tau_f[1].amplitude": [1.0]}, r"has 1 term\(s\); term 1 does not exist"),
     ({"plant.K": []}, r"the arrays are empty"),
-    ({"model.D": [1.2, 0.0]}, r"overrides: run 1: model.D = 0: allowed values are > 0"),
+    ({"model.D": [1.2, 0.0]}, r"overrides\['model.D'\]\[1\] = 0 with controller.dob.enabled: allowed values are > 0"),
 ])
 def test_bad_overrides_name_the_key_and_the_range(overrides, message):
     with pytest.raises(ScenarioError, match=message):

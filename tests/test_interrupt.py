@@ -35,7 +35,7 @@ def realistic(**values):
 
 @pytest.mark.parametrize("substeps", [1, 3])
 def test_a_run_in_chunks_is_the_run_in_one_chunk_bit_for_bit(substeps):
-    core = realistic(**{"sim.substeps": substeps}).to_core()
+    core = realistic(**{"sim.substeps": substeps}).to_toml_dict()
     whole = _core.simulate(core, True, 1, None, 10**9)
     chunked = _core.simulate(core, True, 1, None, 7)
     assert chunked["steps"] == whole["steps"] == 30_000
@@ -47,7 +47,7 @@ def test_a_run_in_chunks_is_the_run_in_one_chunk_bit_for_bit(substeps):
 
 def test_progress_is_reported_after_each_chunk_up_to_the_total():
     calls = []
-    core = realistic().to_core()
+    core = realistic().to_toml_dict()
     _core.simulate(core, False, 1, lambda done, total: calls.append((done, total)), 7000)
     assert calls == [(7000, 30_000), (14_000, 30_000), (21_000, 30_000), (28_000, 30_000), (30_000, 30_000)]
 

@@ -16,7 +16,7 @@ def run(**values):
 
 def test_all_options_are_off_by_default():
     core = BASE.to_core()
-    assert core["sensor"] is None and core["friction"] is None and core["controller"]["tau_max"] is None
+    assert core["sensor"] is None and core["friction"] is None and core["tau_max"] is None
     assert core["plant"] == core["model"]
 
 

@@ -58,7 +58,7 @@ def simulate(scenario: Scenario | str | Path, log: bool = True, progress=None) -
         return simulate_with_backend(scenario, log)
     with _run_progress(progress, scenario) as report:
         try:
-            raw = _core.simulate(scenario.to_core(), log, scenario.get("sim.decimate"), report)
+            raw = _core.simulate(scenario.to_toml_dict(), log, scenario.get("sim.decimate"), report)
         except ValueError as e:
             raise ScenarioError(str(e)) from None
     return SimulationResult(scenario, raw["columns"], raw["metrics"], raw["steps"], raw["divergence"])
@@ -142,7 +142,7 @@ class Controller:
     def __init__(self, scenario: Scenario | str | Path):
         self.scenario = as_scenario(scenario)
         try:
-            self._core = _core.CoreController(self.scenario.to_core())
+            self._core = _core.CoreController(self.scenario.to_toml_dict())
         except ValueError as e:
             raise ScenarioError(str(e)) from None
 

@@ -22,8 +22,7 @@ import numpy as np
 from . import _core
 from .progress import is_callback, progress_bar
 from .result import METRIC_DOCS
-from .scenario import (_PLANT_KEYS, SCHEMA, SIGNALS, TERM_PATH, Scenario, ScenarioError, as_scenario, metrics_from_error,
-                       metrics_from_limit, number_field, validate)
+from .scenario import SCHEMA, Scenario, ScenarioError, as_scenario, number_kind
 
 #: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
 METRICS = tuple(METRIC_DOCS)
@@ -98,19 +97,16 @@ class BatchResult:
         return f"BatchResult({len(self)} runs, parameters {self.parameters}{state})"
 
 
-def _override_field(scenario: Scenario, path: str):
-    """The schema Field of an override path, after checking that this scenario has it."""
-    return number_field(scenario.data, path, f"overrides[{path!r}]")
-
-
 def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[list[str], list[np.ndarray]]:
-    """Validates every value with the scenario schema's checks; returns paths and float arrays."""
+    """Checks the paths and the shape of the arrays; returns paths and float arrays. The values
+    are checked by the core, with the scenario schema's rules (``BatchJob.from_overrides``)."""
     if not isinstance(overrides, Mapping):
         raise TypeError(f"overrides: expected a mapping of parameter paths to arrays, got {type(overrides).__name__}")
+    raw = scenario.to_toml_dict()
     paths, columns, n = [], [], None
     for path, values in overrides.items():
-        spec = _override_field(scenario, path)
         where = f"overrides[{path!r}]"
+        number_kind(raw, path, where)
         array = np.asarray(values)
         if array.ndim != 1:
             raise ScenarioError(f"{where}: expected a 1-D array of values (one per run), got shape {array.shape}")
@@ -121,21 +117,8 @@ def _check_overrides(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[
         elif len(array) != n:
             raise ScenarioError(f"{where}: {len(array)} values, but {next(iter(overrides))!r} has {n}; "
                                 "every array needs one value per run")
-        floats = array.astype(np.float64)
-        for i, v in enumerate(floats.tolist()):
-            value = v
-            if spec.kind == "int":
-                if not (math.isfinite(v) and v.is_integer()):
-                    raise ScenarioError(f"{where}[{i}] = {v!r}: allowed values are {spec.allowed}")
-                value = int(v)
-            if not spec.check(value):
-                raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values are {spec.allowed or 'finite numbers'}")
-            if path == "sensor.seed" and value >= 2**53:
-                raise ScenarioError(f"{where}[{i}] = {value!r}: allowed values in a batch are integers 0 ..= 2^53 - 1")
-            if path == "sim.metrics_from" and value > metrics_from_limit(scenario.data["sim"]):
-                raise ScenarioError(metrics_from_error(f"{where}[{i}]", value, scenario.data["sim"]))
         paths.append(path)
-        columns.append(np.ascontiguousarray(floats))
+        columns.append(np.ascontiguousarray(array.astype(np.float64)))
     if n == 0:
         raise ScenarioError("overrides: the arrays are empty; a batch needs at least one run")
     return paths, columns
@@ -148,22 +131,15 @@ def scenario_for(scenario: Scenario, overrides: Mapping[str, Sequence[float]], i
     An override of ``plant.X`` changes the true plant only, as in the batch: the run's scenario
     sets ``model.X`` to the base scenario's model explicitly (which would otherwise follow the plant).
     """
-    raw = scenario.to_toml_dict()
-    for path, values in overrides.items():
-        value = float(np.asarray(values, dtype=np.float64)[index])
-        m = TERM_PATH.match(path)
-        if m:
-            table, name = SIGNALS[m.group(1)]
-            raw[table][name][int(m.group(2) or 0)][m.group(3)] = value
-            continue
+    values = {}
+    for path, column in overrides.items():
+        value = float(np.asarray(column, dtype=np.float64)[index])
         table, _, name = path.rpartition(".")
         if table == "plant":
-            raw.setdefault("model", {}).setdefault(name, scenario.model[name])
-        node = raw
-        for part in [p for p in table.split(".") if p]:
-            node = node.setdefault(part, {})
-        node[name] = int(value) if SCHEMA[table][name].kind == "int" else value
-    return Scenario(validate(raw), scenario.path)
+            values.setdefault(f"model.{name}", scenario.model[name])
+        kind = SCHEMA.get(table, {}).get(name)
+        values[path] = int(value) if kind is not None and kind.kind == "int" else value
+    return scenario.with_values(values)
 
 
 def _check_builtin(scenario: Scenario, where: str) -> None:
@@ -183,7 +159,7 @@ def _make_job(scenario, overrides):
         for i, s in enumerate(scenarios):
             _check_builtin(s, f"scenarios[{i}]: ")
         try:
-            job = _core.BatchJob.from_list([s.to_core() for s in scenarios])
+            job = _core.BatchJob.from_list([s.to_toml_dict() for s in scenarios])
         except ValueError as e:
             raise ScenarioError(f"scenarios: {e}") from None
         names = np.array([s.name for s in scenarios], dtype=object)
@@ -191,34 +167,11 @@ def _make_job(scenario, overrides):
     base = as_scenario(scenario)
     _check_builtin(base, "")
     paths, columns = _check_overrides(base, overrides or {})
-    core_paths, core_columns = _core_columns(base, paths, columns)
     try:
-        job = _core.BatchJob.from_overrides(base.to_core(), core_paths, core_columns)
+        job = _core.BatchJob.from_overrides(base.to_toml_dict(), paths, columns)
     except ValueError as e:
-        raise ScenarioError(f"overrides: {e}") from None
+        raise ScenarioError(str(e)) from None
     return job, dict(zip(paths, columns)), base
-
-
-def _core_columns(base: Scenario, paths: list[str], columns: list[np.ndarray]):
-    """Override columns as the core reads them: the physical plant is plant.X times mismatch.X
-    (as ``Scenario.to_core`` computes it), so either override becomes a ``plant.X`` column."""
-    given = dict(zip(paths, columns))
-    n = len(columns[0]) if columns else 1
-    out_paths, out_columns, done = [], [], set()
-    for path, column in given.items():
-        table, _, key = path.rpartition(".")
-        if table in ("plant", "mismatch") and key in _PLANT_KEYS:
-            if key in done:
-                continue
-            done.add(key)
-            plant = given.get(f"plant.{key}", np.full(n, float(base.data["plant"][key])))
-            factor = given.get(f"mismatch.{key}", np.full(n, float(base.data["mismatch"][key])))
-            out_paths.append(f"plant.{key}")
-            out_columns.append(np.ascontiguousarray(plant * factor))
-        else:
-            out_paths.append(path)
-            out_columns.append(column)
-    return out_paths, out_columns
 
 
 def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:

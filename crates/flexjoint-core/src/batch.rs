@@ -30,7 +30,7 @@ use crate::plant::PlantParams;
 use crate::disturbance::SharedSines;
 use crate::sim::{Divergence, Recorder, Sample, SimConfig};
 pub use crate::run_spec::{RunSource, RunSpec};
-pub use params::{Overrides, Param};
+pub use params::{overridden, Overrides, Param};
 use plant_lanes::PlantLanes;
 
 mod params;

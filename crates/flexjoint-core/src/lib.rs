@@ -23,11 +23,11 @@ pub mod math;
 pub mod metrics;
 pub mod plant;
 pub mod run_spec;
+#[cfg(feature = "std")]
+pub mod schema;
 pub mod sensor;
 pub mod signal;
 pub mod sim;
-#[cfg(feature = "std")]
-pub mod spec;
 #[cfg(feature = "std")]
 pub mod trajectory;
 

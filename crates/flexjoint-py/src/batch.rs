@@ -4,19 +4,21 @@
 
 use std::sync::atomic::Ordering;
 
-use flexjoint_core::batch::{self, Control, Param, RunRow, RunSource, RunSpec};
+use flexjoint_core::batch::{self, overridden, Control, Param, RunRow, RunSource, RunSpec};
+use flexjoint_core::schema::ScenarioSpec;
 use flexjoint_core::ConfigError;
 use numpy::{IntoPyArray, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::spec::{guarded, spec};
+use crate::spec::{guarded, scenario_spec, spec};
 
 /// The runs of a batch.
 enum Runs {
-    /// One base spec, `columns[j][i]` = value of `params[j]` in run `i`.
-    Overrides { base: RunSpec, params: Vec<Param>, columns: Vec<Vec<f64>>, len: usize },
+    /// One base scenario (its model frozen), `columns[j][i]` = value of `params[j]` in run `i`;
+    /// every run was checked when the job was made.
+    Overrides { base: ScenarioSpec, params: Vec<Param>, columns: Vec<Vec<f64>>, len: usize },
     /// One spec per run.
     List(Vec<RunSpec>),
 }
@@ -31,11 +33,12 @@ impl RunSource for Runs {
     fn spec(&self, index: usize) -> Result<RunSpec, ConfigError> {
         match self {
             Runs::Overrides { base, params, columns, .. } => {
-                let mut spec = *base;
-                for (param, column) in params.iter().zip(columns) {
-                    param.set(&mut spec, column[index])?;
-                }
-                Ok(spec)
+                let values: Vec<f64> = columns.iter().map(|c| c[index]).collect();
+                overridden(base, params, &values).map(|s| s.run_spec()).map_err(|(j, _)| ConfigError {
+                    field: j.map_or("scenario", |j| params[j].path()),
+                    value: f64::NAN,
+                    allowed: "values the checks of BatchJob.from_overrides accepted",
+                })
             }
             Runs::List(specs) => Ok(specs[index]),
         }
@@ -56,31 +59,67 @@ fn checked(py: Python, runs: Runs) -> PyResult<BatchJob> {
     Ok(BatchJob { runs, control: Control::default() })
 }
 
+/// An override as the caller wrote it: `overrides['plant.K']`.
+fn named(path: &str) -> String {
+    format!("overrides['{path}']")
+}
+
+/// Checks every run of an override batch as the schema checks a scenario, naming the path and
+/// the run of a refused value.
+fn check_runs(base: &ScenarioSpec, params: &[Param], paths: &[String], columns: &[Vec<f64>], len: usize) -> PyResult<()> {
+    let mut values = vec![0.0; params.len()];
+    for i in 0..len {
+        for (v, c) in values.iter_mut().zip(columns) {
+            *v = c[i];
+        }
+        if let Err((j, message)) = overridden(base, params, &values) {
+            let message = match j {
+                Some(j) => format!("{}[{i}] {message}", named(&paths[j])),
+                // A check between keys: named by the overridden key it starts with, if any.
+                None => match paths.iter().find(|p| message.starts_with(&format!("{p} = "))) {
+                    Some(p) => format!("{}[{i}]{}", named(p), &message[p.len()..]),
+                    None => format!("overrides: run {i}: {message}"),
+                },
+            };
+            return Err(PyValueError::new_err(message));
+        }
+    }
+    Ok(())
+}
+
 #[pymethods]
 impl BatchJob {
-    /// A base scenario dict and, per overridden parameter path, a float64 array of one value
-    /// per run (all arrays of one length; no arrays: a batch of one run).
+    /// A base scenario (nested dicts, as its TOML file) and, per overridden parameter path, a
+    /// float64 array of one value per run (all arrays of one length; no arrays: a batch of one
+    /// run). Every value is checked as a scenario key is: the error names the path and the run
+    /// (`overrides['plant.K'][3] = -1.0: allowed values are finite numbers > 0`). An override
+    /// of `plant.*` changes the true plant only: the controller's model stays the base's.
     #[staticmethod]
     fn from_overrides(py: Python, scenario: &Bound<PyDict>, paths: Vec<String>, columns: Vec<PyReadonlyArray1<f64>>) -> PyResult<Self> {
         guarded(|| {
-            let base = spec(scenario)?;
+            let mut base = scenario_spec(scenario)?;
+            base.freeze_model();
             if paths.len() != columns.len() {
                 return Err(PyValueError::new_err("overrides: one array per path"));
             }
             let mut params = Vec::with_capacity(paths.len());
             for path in &paths {
-                params.push(Param::parse(path).ok_or_else(|| {
-                    PyValueError::new_err(format!("overrides[{path:?}]: not a parameter that can vary within a batch"))
-                })?);
+                let param = Param::parse(path).map_err(|e| PyValueError::new_err(format!("{}: {e}", named(path))))?;
+                if let Some(reason) = param.unused(&base) {
+                    return Err(PyValueError::new_err(format!("{}: {reason}", named(path))));
+                }
+                params.push(param);
             }
             let columns: Vec<Vec<f64>> = columns.iter().map(|c| c.as_array().to_vec()).collect();
             let len = columns.first().map_or(1, |c| c.len());
             if let Some((path, c)) = paths.iter().zip(&columns).find(|(_, c)| c.len() != len) {
                 return Err(PyValueError::new_err(format!(
-                    "overrides[{path:?}]: {} values, but the first array has {len}; all arrays must have one value per run",
+                    "{}: {} values, but the first array has {len}; all arrays must have one value per run",
+                    named(path),
                     c.len()
                 )));
             }
+            check_runs(&base, &params, &paths, &columns, len)?;
             checked(py, Runs::Overrides { base, params, columns, len })
         })
     }
@@ -95,6 +134,17 @@ impl BatchJob {
                 specs.push(spec(dict).map_err(|e| PyValueError::new_err(format!("run {i}: {e}")))?);
             }
             checked(py, Runs::List(specs))
+        })
+    }
+
+    /// The typed specification of run `index` as text (Rust's `Debug` of `RunSpec`), to compare
+    /// a run with the single run of a scenario (`flexjoint._core.describe_run`).
+    fn describe_run(&self, index: usize) -> PyResult<String> {
+        guarded(|| {
+            if index >= self.runs.len() {
+                return Err(PyValueError::new_err(format!("run {index} does not exist; the batch has {} runs", self.runs.len())));
+            }
+            self.runs.spec(index).map(|s| format!("{s:?}")).map_err(|e| PyValueError::new_err(e.to_string()))
         })
     }
 

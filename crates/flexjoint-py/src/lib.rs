@@ -1,5 +1,5 @@
-//! Thin PyO3 bindings of flexjoint-core: a validated scenario (a dict built by
-//! `flexjoint.scenario`) goes in, numpy arrays and plain dicts come out. The simulation runs
+//! Thin PyO3 bindings of flexjoint-core: a scenario (nested dicts, as its TOML file, read by
+//! the core's schema) goes in, numpy arrays and plain dicts come out. The simulation runs
 //! with the GIL released, in chunks, so that Ctrl-C stops it; a Rust panic is caught and raised
 //! as `RuntimeError`, never a crash.
 
@@ -237,5 +237,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<CoreController>()?;
     m.add_class::<batch::BatchJob>()?;
+    m.add_function(wrap_pyfunction!(spec::schema, m)?)?;
+    m.add_function(wrap_pyfunction!(spec::check_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(spec::describe_run, m)?)?;
+    m.add_function(wrap_pyfunction!(spec::number_kind, m)?)?;
+    m.add_function(wrap_pyfunction!(spec::run_parts, m)?)?;
     Ok(())
 }
