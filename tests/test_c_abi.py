@@ -3,9 +3,9 @@
 - The C closed loop (examples/c/closed_loop.c: its own plant, the controller through the static
   library) recorded its measurements and outputs; fed to `flexjoint.Controller.step`, the same
   measurements give the same torques and signals, to the bit.
-- Through the shared library (ctypes), every paper scenario, written complete as
-  `Scenario.to_toml_dict` writes it, gives the controller that `Scenario.to_core` gives the
-  Python bindings: the one reader of the controller's keys, read from a TOML table and a dict.
+- Through the shared library (ctypes), every paper scenario, written as
+  `Scenario.to_toml_dict` writes it, gives the controller that the Python bindings build: the
+  core's one reader of scenarios (`flexjoint_core::schema::read`), on a TOML table and a dict.
 
 The programs are built by `make c-examples` (run here when they are missing).
 """
@@ -116,11 +116,11 @@ def test_c_abi_names_the_key_of_bad_input(lib):
     raw["controller"]["dob"]["order"] = "two"
     error = ctypes.create_string_buffer(256)
     assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
-    assert error.value.decode() == "controller.dob.order: expected an integer >= 0, got string"
+    assert error.value.decode() == 'controller.dob.order: expected int, got string "two"'
     raw = scenario.to_toml_dict()
-    del raw["controller"]["idapbc"]["Kf"]
+    raw["controller"]["idapbc"]["Kf"] = 1.0
     assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
-    assert error.value.decode() == "controller.idapbc.Kf: missing"
+    assert error.value.decode() == "controller.idapbc.Kf = 1.0: allowed values are finite numbers <= 0"
     assert lib.flexjoint_version().decode() == flexjoint.__version__
 
 

@@ -74,7 +74,7 @@ extern "C" {
 #endif // __cplusplus
 
 // Creates a controller from a scenario given as TOML text (NUL-terminated UTF-8, a scenario
-// file with every controller key set, as `Scenario.to_toml_dict` writes it: docs/deploy.md).
+// file as `flexjoint.load_scenario` reads it, checked by the same schema: docs/deploy.md).
 //
 // Returns the handle, or null on bad input with a message naming the key written into `error`
 // (`error_len` bytes at most, NUL included; `error` may be null).

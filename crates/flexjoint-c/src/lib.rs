@@ -147,7 +147,7 @@ fn create(scenario_toml: *const c_char) -> Result<Box<FlexjointController>, Stri
 }
 
 /// Creates a controller from a scenario given as TOML text (NUL-terminated UTF-8, a scenario
-/// file with every controller key set, as `Scenario.to_toml_dict` writes it: docs/deploy.md).
+/// file as `flexjoint.load_scenario` reads it, checked by the same schema: docs/deploy.md).
 ///
 /// Returns the handle, or null on bad input with a message naming the key written into `error`
 /// (`error_len` bytes at most, NUL included; `error` may be null).
@@ -302,12 +302,15 @@ mod tests {
     #[test]
     fn messages_name_the_key_and_fit_the_buffer() {
         let cases = [
-            ("B0 = 0.11", "B0 = \"big\"", "controller.B0: expected a number, got string"),
-            ("kp = 1.0", "", "controller.link.kp: missing"),
-            ("order = 2", "order = 2.5", "controller.dob.order = 2.5: expected an integer >= 0"),
+            ("B0 = 0.11", "B0 = \"big\"", "controller.B0: expected float, got string \"big\""),
+            ("kp = 1.0", "kp = -1.0", "controller.link.kp = -1.0: allowed values are finite numbers >= 0"),
+            ("order = 2", "order = 2.5", "controller.dob.order: expected int, got float 2.5"),
             ("cutoff = 50.0", "cutof = 50.0", "controller.dob.cutof: unknown key"),
-            ("switching = \"sign\"", "switching = \"sgn\"", "controller.ismc.switching = \"sgn\""),
-            ("B0 = 0.11", "B0 = -1.0", "controller.B0 = -1: allowed values are finite and > 0"),
+            ("switching = \"sign\"", "switching = \"sgn\"", "controller.ismc.switching = 'sgn': allowed values are sign, sat, super_twisting"),
+            ("B0 = 0.11", "B0 = -1.0", "controller.B0 = -1.0: allowed values are finite numbers > 0"),
+            // The schema's rules, not only the blocks' own checks: K_p' > 0 is refused here as in Python.
+            ("Kp_prime = -10.0", "Kp_prime = 3.0", "controller.idapbc.Kp_prime = 3.0: allowed values are finite numbers < 0"),
+            ("[controller.idapbc]", "[controller.idapbc]\nKp = 10.0", "controller.idapbc.Kp: not a gain of law 'paper'"),
             ("Ts = 1e-4", "Ts = 1e-4\nTss = 1", "sim.Tss: unknown key"),
             ("[sim]", "[sim\n", "scenario TOML:"),
         ];
@@ -319,7 +322,7 @@ mod tests {
             assert!(msg.starts_with(expected), "{msg:?} does not start with {expected:?}");
         }
         // Cut to the buffer at a character boundary, always NUL-terminated.
-        let text = SCENARIO.replacen("kp = 1.0", "", 1);
+        let text = SCENARIO.replacen("kp = 1.0", "kp = -1.0", 1);
         let source = std::ffi::CString::new(text).unwrap();
         let mut buf = [1 as c_char; 8];
         unsafe {

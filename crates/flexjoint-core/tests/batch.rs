@@ -1,6 +1,7 @@
 //! Batch rows equal single runs bit for bit, for every block position and group shape.
 
 use flexjoint_core::batch::{run_batch, validate, Control, Overrides, Param, RunRow, RunSpec};
+use flexjoint_core::schema::ScenarioSpec;
 mod common;
 
 use flexjoint_core::sensor::SensorParams;
@@ -20,6 +21,20 @@ fn spec(ts: f64, steps: usize) -> RunSpec {
         sensor: SensorParams::IDEAL,
         friction: None,
     }
+}
+
+/// The paper's scenario with both disturbances on a short grid, as the schema builds it, its
+/// model frozen (an override of the plant changes the true plant only).
+fn scenario(ts: f64, t: f64) -> ScenarioSpec {
+    let mut s = ScenarioSpec::default();
+    for (path, x) in [("sim.metrics_from", 0.5), ("controller.dob.cutoff", 50.0)] {
+        Param::parse(path).unwrap().set(&mut s, x).unwrap();
+    }
+    (s.ts, s.t) = (ts, t);
+    s.tau_f = sine("disturbance.tau_f", 100.0, 5.0);
+    s.tau_ext = sine("disturbance.tau_ext", 10.0, 5.0);
+    s.freeze_model();
+    s
 }
 
 fn single(s: &RunSpec) -> (flexjoint_core::MetricsSummary, usize) {
@@ -49,7 +64,7 @@ fn rows_are_single_runs(specs: &[RunSpec]) -> Vec<RunRow> {
 
 #[test]
 fn override_rows_equal_single_runs() {
-    let base = spec(1e-3, 1500);
+    let base = scenario(1e-3, 1.5);
     let k: Vec<f64> = (0..19).map(|i| 60.0 + 5.0 * i as f64).collect();
     let amp: Vec<f64> = (0..19).map(|i| 10.0 * i as f64).collect();
     let params = [Param::parse("plant.K").unwrap(), Param::parse("disturbance.tau_f[0].amplitude").unwrap()];
@@ -59,7 +74,8 @@ fn override_rows_equal_single_runs() {
     let mut rows = vec![RunRow::default(); 19];
     run_batch(&source, &mut rows, &Control::default());
     for (i, row) in rows.iter().enumerate() {
-        let mut s = base;
+        let mut s = base.run_spec();
+        assert_eq!(s.sim.steps, 1500);
         s.plant.k = k[i];
         s.disturbances.tau_f = sine("disturbance.tau_f", amp[i], 5.0);
         let (m, steps) = single(&s);
@@ -131,14 +147,17 @@ fn many_term_disturbances_equal_single_runs() {
 
 #[test]
 fn bad_overrides_are_reported_with_their_run() {
-    let base = spec(1e-3, 100);
+    let base = scenario(1e-3, 1.0);
     let params = [Param::parse("plant.K").unwrap()];
     let k = [100.0, 90.0, -1.0];
     let columns = [&k[..]];
-    let err = validate(&Overrides { base, params: &params, columns: &columns }).unwrap_err();
+    let source = Overrides { base, params: &params, columns: &columns };
+    let err = validate(&source).unwrap_err();
     assert_eq!(err.run, 2);
     assert_eq!(err.error.field, "plant.K");
-    assert!(Param::parse("sim.Ts").is_none() && Param::parse("plant.stiffness").is_none());
+    assert_eq!(source.scenario(2).unwrap_err(), (Some(0), "= -1.0: allowed values are finite numbers > 0".to_string()));
+    assert!(Param::parse("sim.Ts").unwrap_err().contains("time grid"));
+    assert!(Param::parse("plant.stiffness").unwrap_err().starts_with("unknown key; the numbers of plant are M, mgl, K, D, B"));
     assert_eq!(Param::parse("disturbance.tau_ext.omega").unwrap().path(), "disturbance.tau_ext");
 }
 
