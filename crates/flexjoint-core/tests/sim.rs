@@ -60,11 +60,16 @@ fn command_input_dob_removes_static_error() {
     assert!((m.window - 5.0).abs() < 1.5e-3, "window {}", m.window);
 }
 
+/// A plant far stiffer than the controller's model (K = 8e6 N m/rad): the loop's fastest mode is
+/// beyond what RK4 at Ts / 2 can follow, and the run blows up with the paper's gains.
+fn stiff_plant() -> PlantParams {
+    PlantParams { k: 8e6, ..PlantParams::PAPER }
+}
+
 #[test]
 fn a_diverging_run_stops_and_says_when_and_where() {
-    // Positive position feedback on the motor: unstable.
-    let plant = PlantParams::PAPER;
-    let mut c = Controller::new(&config(plant, DobInput::Command, 500.0)).unwrap();
+    let plant = stiff_plant();
+    let mut c = Controller::new(&config(PlantParams::PAPER, DobInput::Command, -10.0)).unwrap();
     let mut metrics = Metrics::new(0.0, 1e-3);
     let outcome = run(&plant, &mut c, &sim(100_000), &Disturbances::default(), &mut metrics);
     let d = outcome.divergence.expect("the run should diverge");
@@ -108,9 +113,8 @@ fn realistic_sensor() -> Sensor {
 
 const FRICTION: Friction = Friction { viscous: 0.05, coulomb: 0.5, speed: 0.1 };
 
-/// The run in one call of `run_with`.
-fn whole(controller: &ControllerConfig, sim: &SimConfig, disturbances: &Disturbances, decimate: usize) -> RunBits {
-    let plant = PlantParams::PAPER;
+/// The run of `plant` in one call of `run_with`.
+fn whole(plant: PlantParams, controller: &ControllerConfig, sim: &SimConfig, disturbances: &Disturbances, decimate: usize) -> RunBits {
     let mut c = Controller::new(controller).unwrap();
     let mut recorder = (Metrics::new(2.0, sim.ts), TrajectoryLog::new(sim.steps, decimate));
     let outcome = run_with(&plant, &mut c, sim, disturbances, &mut realistic_sensor(), &FRICTION, &mut recorder);
@@ -118,8 +122,7 @@ fn whole(controller: &ControllerConfig, sim: &SimConfig, disturbances: &Disturba
 }
 
 /// The same run advanced `piece` periods at a time, then asked to go on once more after the end.
-fn in_pieces(controller: &ControllerConfig, sim: &SimConfig, disturbances: &Disturbances, decimate: usize, piece: usize) -> RunBits {
-    let plant = PlantParams::PAPER;
+fn in_pieces(plant: PlantParams, controller: &ControllerConfig, sim: &SimConfig, disturbances: &Disturbances, decimate: usize, piece: usize) -> RunBits {
     let mut c = Controller::new(controller).unwrap();
     let mut sensor = realistic_sensor();
     let mut recorder = (Metrics::new(2.0, sim.ts), TrajectoryLog::new(sim.steps, decimate));
@@ -140,12 +143,12 @@ fn a_run_advanced_in_pieces_is_the_run_in_one_go_bit_for_bit() {
     let controller = common::proposed(1e-3);
     for substeps in [1, 3] {
         let sim = SimConfig { ts: 1e-3, substeps, steps: 3001, x0: [0.1, 0.0, 0.0, 0.0], max_abs: 1e6 }.validated().unwrap();
-        let reference = whole(&controller, &sim, &Disturbances::paper_both(), 1);
+        let reference = whole(PlantParams::PAPER, &controller, &sim, &Disturbances::paper_both(), 1);
         assert_eq!(reference.outcome, SimOutcome { steps: 3001, divergence: None });
         for piece in [1, 7, 1000, 3000, 3001, 10_000] {
             for decimate in [1, 4] {
-                let expected = if decimate == 1 { &reference } else { &whole(&controller, &sim, &Disturbances::paper_both(), decimate) };
-                let pieces = in_pieces(&controller, &sim, &Disturbances::paper_both(), decimate, piece);
+                let expected = if decimate == 1 { &reference } else { &whole(PlantParams::PAPER, &controller, &sim, &Disturbances::paper_both(), decimate) };
+                let pieces = in_pieces(PlantParams::PAPER, &controller, &sim, &Disturbances::paper_both(), decimate, piece);
                 assert!(pieces == *expected, "substeps {substeps}, pieces of {piece} periods, decimate {decimate}");
             }
         }
@@ -155,11 +158,11 @@ fn a_run_advanced_in_pieces_is_the_run_in_one_go_bit_for_bit() {
 #[test]
 fn a_diverging_run_advanced_in_pieces_stops_where_the_whole_run_stops() {
     // The unstable loop of `a_diverging_run_stops_and_says_when_and_where`.
-    let controller = config(PlantParams::PAPER, DobInput::Command, 500.0);
+    let controller = config(PlantParams::PAPER, DobInput::Command, -10.0);
     let sim = sim(100_000);
-    let reference = whole(&controller, &sim, &Disturbances::default(), 1);
+    let reference = whole(stiff_plant(), &controller, &sim, &Disturbances::default(), 1);
     assert!(reference.outcome.divergence.is_some() && reference.outcome.steps < 100_000);
     for piece in [1, 37, reference.outcome.steps, reference.outcome.steps + 1] {
-        assert_eq!(in_pieces(&controller, &sim, &Disturbances::default(), 1, piece), reference, "pieces of {piece} periods");
+        assert_eq!(in_pieces(stiff_plant(), &controller, &sim, &Disturbances::default(), 1, piece), reference, "pieces of {piece} periods");
     }
 }
