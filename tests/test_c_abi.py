@@ -140,3 +140,29 @@ def test_c_abi_faults_follow_the_scenarios_safety_table_as_python_does(lib, poli
             assert out.tau_m.hex() == tau_m.hex(), f"{policy} at k = {k}"
             assert out.status == int(ctrl.last["status"])
         assert out.status == 4  # latched
+
+
+from test_schema import RULED, base_of, with_key  # noqa: E402 - the probes of the schema's rules
+
+
+#: TOML integers are 64-bit: larger probes cannot be written to a file.
+C_PROBES = [(k, v) for k, v in RULED if not (isinstance(v, int) and abs(v) >= 2**63)]
+
+
+@pytest.mark.parametrize("key, value", C_PROBES, ids=[f"{k}={v!r}" for k, v in C_PROBES])
+def test_python_and_the_c_abi_accept_and_refuse_the_same_values(lib, key, value):
+    """Each key at the edges of its allowed values: a controller made through the C ABI and one
+    made by flexjoint.Controller are both made, or both refused with the same message."""
+    raw = load_scenario(SCENARIO).to_toml_dict()
+    if base_of(key):  # a gain of the matched law: that law, without the paper's gains
+        raw["controller"]["idapbc"] = {"law": "matched"}
+    raw = with_key(raw, key, value)
+    try:
+        flexjoint.Controller(flexjoint.scenario_from_dict(raw))
+        python = None
+    except flexjoint.ScenarioError as e:
+        python = str(e)
+    error = ctypes.create_string_buffer(512)
+    handle = lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
+    lib.flexjoint_controller_free(handle)
+    assert (None if handle else error.value.decode()) == python

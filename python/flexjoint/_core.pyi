@@ -9,7 +9,23 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["simulate", "CoreController", "BatchJob"]
+__all__ = ["simulate", "CoreController", "BatchJob", "schema", "check_scenario", "describe_run", "number_kind", "run_parts"]
+
+def schema() -> dict[str, Any]:
+    """The scenario schema of the core: ``keys`` (path, kind, default, allowed, choices, doc,
+    front_end, overridable), ``terms``, ``law_keys``, ``presets``, ``grid_keys``."""
+
+def check_scenario(scenario: dict[str, Any]) -> None:
+    """Checks a scenario (nested tables, as its TOML file); ValueError naming the key."""
+
+def describe_run(scenario: dict[str, Any]) -> str:
+    """The typed specification of the scenario's run, as text (equal text: equal run)."""
+
+def number_kind(scenario: dict[str, Any], path: str) -> str:
+    """``"float"`` or ``"int"``: a number of the scenario that batch runs may vary; ValueError why not."""
+
+def run_parts(scenario: dict[str, Any]) -> dict[str, Any]:
+    """What one run integrates: plant, model, sensor, friction, sim, tau_max."""
 
 def simulate(
     scenario: dict[str, Any],
@@ -18,8 +34,8 @@ def simulate(
     progress: Callable[[int, int], object] | None = None,
     chunk_periods: int = 0,
 ) -> dict[str, Any]:
-    """Runs one scenario (the dict of ``Scenario.to_core``): ``columns``, ``metrics``, ``steps``,
-    ``divergence``."""
+    """Runs one scenario (nested tables, ``Scenario.to_toml_dict``): ``columns``, ``metrics``,
+    ``steps``, ``divergence``."""
 
 @final
 class CoreController:
@@ -49,6 +65,8 @@ class BatchJob:
     ) -> BatchJob: ...
     @staticmethod
     def from_list(scenarios: list[dict[str, Any]]) -> BatchJob: ...
+    def describe_run(self, index: int) -> str:
+        """The typed specification of run ``index``, as text (``describe_run`` of a scenario)."""
     def __len__(self) -> int: ...
     def done(self) -> int:
         """Runs finished so far."""

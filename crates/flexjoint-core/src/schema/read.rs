@@ -57,7 +57,10 @@ pub fn read<T: Tree>(root: T) -> Result<ScenarioSpec, String> {
 /// Collects the tables under `path`, refusing unknown keys and values where a table belongs.
 fn walk<T: Tree>(node: T, path: &'static str, found: &mut Vec<(&'static str, T)>) -> Result<(), String> {
     let names = names_in(path);
-    for name in node.keys() {
+    // Sorted: the first of several bad keys is the same whatever order the binding keeps.
+    let mut keys = node.keys();
+    keys.sort();
+    for name in keys {
         let at = if path.is_empty() { name.clone() } else { format!("{path}.{name}") };
         let Some(sub) = tables().into_iter().find(|t| *t == at) else {
             if !names.contains(&name.as_str()) {
@@ -83,8 +86,10 @@ fn check_law_keys<T: Tree>(idapbc: &T) -> Result<(), String> {
         Some(_) => return Ok(()), // a law of the wrong type is reported with the key
     };
     let Some((_, gains)) = LAW_KEYS.iter().find(|(name, _)| *name == law) else { return Ok(()) };
-    let all = LAW_KEYS.iter().flat_map(|(_, g)| g.iter());
-    if let Some(other) = idapbc.keys().into_iter().find(|k| all.clone().any(|g| g == k) && !gains.contains(&k.as_str())) {
+    // In the schema's order, not the file's: a dict and a TOML table order their keys apart.
+    let given = idapbc.keys();
+    let other = LAW_KEYS.iter().flat_map(|(_, g)| g.iter()).find(|g| given.iter().any(|k| k == *g) && !gains.contains(g));
+    if let Some(other) = other {
         return Err(format!("controller.idapbc.{other}: not a gain of law '{law}'; its gains are {}", gains.join(", ")));
     }
     Ok(())
@@ -184,7 +189,9 @@ fn read_signal<T: Tree>(path: &'static str, node: Node<T>) -> Result<crate::sign
 /// One term of a signal, at `at` (`disturbance.tau_f[0]`).
 fn read_term<T: Tree>(at: &str, table: &T) -> Result<Term, String> {
     let names: Vec<&str> = TERM_KEYS.iter().map(|k| k.name).collect();
-    if let Some(unknown) = table.keys().into_iter().find(|k| !names.contains(&k.as_str())) {
+    let mut keys = table.keys();
+    keys.sort();
+    if let Some(unknown) = keys.into_iter().find(|k| !names.contains(&k.as_str())) {
         return Err(format!("{at}.{unknown}: unknown key; allowed keys are {}", names.join(", ")));
     }
     let kind = match table.get("kind") {
