@@ -10,6 +10,8 @@
 //! values are finite numbers < 0`); values are written as Python writes them, since that is
 //! what most users read.
 
+use std::sync::LazyLock;
+
 use crate::control::{ControllerConfig, DobInput, FaultPolicy, GuardParams};
 use crate::plant::PlantParams;
 use crate::signal::{Signal, Term, TermKind};
@@ -153,8 +155,65 @@ pub enum Set {
     /// The index of the choice in [`Rule::Choice`].
     Choice(fn(&mut ScenarioSpec, usize)),
     Signal(fn(&mut ScenarioSpec) -> &mut Signal),
+    /// A plant parameter ([`PLANT_PARAMS`], by index) of the physical plant, of the
+    /// controller's model (None: follows the plant) or of the mismatch factors.
+    Plant(Part, usize),
     /// Read by the Python front end only (names, the plant backend, a study's settings).
     FrontEnd,
+}
+
+/// Where a plant parameter's key goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    Plant,
+    Model,
+    Mismatch,
+}
+
+/// One parameter of the plant (eq. 1): it gives the keys `plant.*`, `model.*` and
+/// `mismatch.*`. A new plant parameter is a field of [`PlantParams`] (with its value in each
+/// preset) and one row here.
+#[derive(Clone, Copy)]
+pub struct PlantParam {
+    pub name: &'static str,
+    pub rule: Rule,
+    /// What it is, with its unit.
+    pub doc: &'static str,
+    pub get: fn(&PlantParams) -> f64,
+    pub set: fn(&mut PlantParams, f64),
+}
+
+/// The plant's parameters, in the order of the key reference.
+pub static PLANT_PARAMS: &[PlantParam] = &[
+    PlantParam { name: "M", rule: Rule::Positive, doc: "link inertia [kg m^2]", get: |p| p.m, set: |p, x| p.m = x },
+    PlantParam { name: "mgl", rule: Rule::NonNegative, doc: "gravity coefficient [N m]", get: |p| p.mgl, set: |p, x| p.mgl = x },
+    PlantParam { name: "K", rule: Rule::Positive, doc: "joint stiffness [N m/rad]", get: |p| p.k, set: |p, x| p.k = x },
+    PlantParam { name: "D", rule: Rule::NonNegative, doc: "joint damping [N m s/rad]", get: |p| p.d, set: |p, x| p.d = x },
+    PlantParam { name: "B", rule: Rule::Positive, doc: "motor inertia [kg m^2]", get: |p| p.b, set: |p, x| p.b = x },
+];
+
+/// A string made once for the schema's table, kept for the life of the program.
+fn forever(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+/// The keys of the plant parameters in one table.
+fn plant_keys(part: Part) -> Vec<Key> {
+    PLANT_PARAMS
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let (table, rule, default, doc) = match part {
+                Part::Plant => ("plant", p.rule, Default::None, format!("{} (default: preset)", p.doc)),
+                Part::Model => ("model", p.rule, Default::None, format!("{} of the controller's model (default: follows plant.{})", p.doc, p.name)),
+                Part::Mismatch => {
+                    let doc = format!("physical {0} = plant.{0} x this factor; the model keeps plant.{0}", p.name);
+                    ("mismatch", Rule::Positive, Default::Float(1.0), doc)
+                }
+            };
+            key(forever(format!("{table}.{}", p.name)), Kind::Float, rule, default, forever(doc), Set::Plant(part, i))
+        })
+        .collect()
 }
 
 /// One key of a scenario file.
@@ -242,41 +301,39 @@ const fn signal(path: &'static str, default: f64, doc: &'static str, set: fn(&mu
 const POS: Rule = Rule::Positive;
 const NONNEG: Rule = Rule::NonNegative;
 
-/// Every key of a scenario, in the order of the key reference. A key's setter is the one
-/// place that knows where its value goes in the typed [`ScenarioSpec`].
-pub static KEYS: &[Key] = &[
+/// Every key of a scenario, in the order of the key reference: these, with the plant
+/// parameters' keys of [`PLANT_PARAMS`] after `plant.preset` and after the signals. A key's
+/// setter is the one place that knows where its value goes in the typed [`ScenarioSpec`].
+pub static KEYS: LazyLock<Vec<Key>> = LazyLock::new(|| {
+    let at = |path: &str| FIXED_KEYS.iter().position(|k| k.path == path).expect("a key of the table") + 1;
+    let (preset, signals) = (at("plant.preset"), at("disturbance.tau_ext"));
+    let mut keys = FIXED_KEYS[..preset].to_vec();
+    keys.extend(plant_keys(Part::Plant));
+    keys.extend(plant_keys(Part::Model));
+    keys.extend_from_slice(&FIXED_KEYS[preset..signals]);
+    keys.extend(plant_keys(Part::Mismatch));
+    keys.extend_from_slice(&FIXED_KEYS[signals..]);
+    keys
+});
+
+static FIXED_KEYS: &[Key] = &[
     front("name", Kind::Str, Rule::Any, Default::Str(""), "short identifier"),
     front("description", Kind::Str, Rule::Any, Default::Str(""), "one line for plots and reports"),
     choice("plant.preset", PRESET_NAMES, "paper", "parameter preset", |s, i| s.plant = PRESETS[i].1),
-    key("plant.M", Kind::Float, POS, Default::None, "link inertia [kg m^2] (default: preset)", Set::Float(|s, x| s.plant.m = x)),
-    key("plant.mgl", Kind::Float, NONNEG, Default::None, "gravity coefficient [N m] (default: preset)", Set::Float(|s, x| s.plant.mgl = x)),
-    key("plant.K", Kind::Float, POS, Default::None, "joint stiffness [N m/rad] (default: preset)", Set::Float(|s, x| s.plant.k = x)),
-    key("plant.D", Kind::Float, NONNEG, Default::None, "joint damping [N m s/rad] (default: preset)", Set::Float(|s, x| s.plant.d = x)),
-    key("plant.B", Kind::Float, POS, Default::None, "motor inertia [kg m^2] (default: preset)", Set::Float(|s, x| s.plant.b = x)),
-    optional("model.M", POS, "link inertia [kg m^2] of the controller's model (default: follows plant.M)", |s, x| s.model[0] = x),
-    optional("model.mgl", NONNEG, "gravity coefficient [N m] of the controller's model (default: follows plant.mgl)", |s, x| s.model[1] = x),
-    optional("model.K", POS, "joint stiffness [N m/rad] of the controller's model (default: follows plant.K)", |s, x| s.model[2] = x),
-    optional("model.D", NONNEG, "joint damping [N m s/rad] of the controller's model (default: follows plant.D)", |s, x| s.model[3] = x),
-    optional("model.B", POS, "motor inertia [kg m^2] of the controller's model (default: follows plant.B)", |s, x| s.model[4] = x),
-    float("sim.Ts", POS, 1e-4, "control period [s]", |s, x| s.ts = x),
-    int("sim.substeps", Rule::Ints(1, 10_000, "integers 1 ..= 10000"), 1, "RK4 steps per period", |s, i| s.substeps = i as usize),
+    float("sim.Ts", POS, 1e-4, "control period [s]", |s, x| s.sim.ts = x),
+    int("sim.substeps", Rule::Ints(1, 10_000, "integers 1 ..= 10000"), 1, "RK4 steps per period", |s, i| s.sim.substeps = i as usize),
     float("sim.T", POS, 10.0, "horizon [s]", |s, x| s.t = x),
     front("sim.decimate", Kind::Int, Rule::Ints(1, i64::MAX, "integers >= 1"), Default::Int(1), "log every n-th period"),
-    float("sim.max_abs", POS, 1e6, "a |state| or |tau_m| beyond this is divergence", |s, x| s.max_abs = x),
+    float("sim.max_abs", POS, 1e6, "a |state| or |tau_m| beyond this is divergence", |s, x| s.sim.max_abs = x),
     float("sim.metrics_from", NONNEG, 2.0, "start of the metrics window [s]; < sim.T (at most the last period's start)", |s, x| s.metrics_from = x),
     front("sim.backend", Kind::Str, Rule::Choice(&["builtin", "mujoco"]), Default::Str("builtin"), "plant engine: the Rust core, or MuJoCo (docs/backends.md)"),
-    float("initial.q", Rule::Finite, 0.0, "q(0)", |s, x| s.x0[0] = x),
-    float("initial.dq", Rule::Finite, 0.0, "dq(0)", |s, x| s.x0[1] = x),
-    float("initial.th", Rule::Finite, 0.0, "th(0)", |s, x| s.x0[2] = x),
-    float("initial.dth", Rule::Finite, 0.0, "dth(0)", |s, x| s.x0[3] = x),
-    signal("reference.q_d", 1.0, "link reference [rad]; a number is a step at t = 0", |s| &mut s.reference),
-    signal("disturbance.tau_f", 0.0, "matched motor-side torque [N m]; a number is a constant", |s| &mut s.tau_f),
-    signal("disturbance.tau_ext", 0.0, "mismatched link-side torque [N m]; a number is a constant", |s| &mut s.tau_ext),
-    float("mismatch.M", POS, 1.0, "physical M = plant.M x this factor; the model keeps plant.M", |s, x| s.mismatch[0] = x),
-    float("mismatch.mgl", POS, 1.0, "physical mgl = plant.mgl x this factor; the model keeps plant.mgl", |s, x| s.mismatch[1] = x),
-    float("mismatch.K", POS, 1.0, "physical K = plant.K x this factor; the model keeps plant.K", |s, x| s.mismatch[2] = x),
-    float("mismatch.D", POS, 1.0, "physical D = plant.D x this factor; the model keeps plant.D", |s, x| s.mismatch[3] = x),
-    float("mismatch.B", POS, 1.0, "physical B = plant.B x this factor; the model keeps plant.B", |s, x| s.mismatch[4] = x),
+    float("initial.q", Rule::Finite, 0.0, "q(0)", |s, x| s.sim.x0[0] = x),
+    float("initial.dq", Rule::Finite, 0.0, "dq(0)", |s, x| s.sim.x0[1] = x),
+    float("initial.th", Rule::Finite, 0.0, "th(0)", |s, x| s.sim.x0[2] = x),
+    float("initial.dth", Rule::Finite, 0.0, "dth(0)", |s, x| s.sim.x0[3] = x),
+    signal("reference.q_d", 1.0, "link reference [rad]; a number is a step at t = 0", |s| &mut s.controller.reference),
+    signal("disturbance.tau_f", 0.0, "matched motor-side torque [N m]; a number is a constant", |s| &mut s.disturbances.tau_f),
+    signal("disturbance.tau_ext", 0.0, "mismatched link-side torque [N m]; a number is a constant", |s| &mut s.disturbances.tau_ext),
     float("sensor.noise_q", NONNEG, 0.0, "std of Gaussian noise on q [rad]", |s, x| s.sensor.noise_std[0] = x),
     float("sensor.noise_dq", NONNEG, 0.0, "std of Gaussian noise on dq [rad/s]", |s, x| s.sensor.noise_std[1] = x),
     float("sensor.noise_th", NONNEG, 0.0, "std of Gaussian noise on th [rad]", |s, x| s.sensor.noise_std[2] = x),
@@ -289,9 +346,9 @@ pub static KEYS: &[Key] = &[
     float("friction.viscous", NONNEG, 0.0, "viscous motor friction b_v [N m s/rad]", |s, x| s.friction.viscous = x),
     float("friction.coulomb", NONNEG, 0.0, "Coulomb motor friction F_c [N m]", |s, x| s.friction.coulomb = x),
     float("friction.speed", POS, 0.01, "smoothing speed v_s of tanh [rad/s]", |s, x| s.friction.speed = x),
-    optional("actuator.tau_max", POS, "motor torque limit [N m] (default: none)", |s, x| s.tau_max = x),
+    optional("actuator.tau_max", POS, "motor torque limit [N m] (default: none)", |s, x| s.controller.tau_max = x),
     float("actuator.reference_rate", POS, 2.0,
-          "with tau_max: how fast the realisable reference returns to q_d after a clip [rad/s] (T-eq. 50)", |s, x| s.reference_rate = x),
+          "with tau_max: how fast the realisable reference returns to q_d after a clip [rad/s] (T-eq. 50)", |s, x| s.controller.reference_rate = x),
     choice("safety.policy", POLICIES, "zero",
            "torque of flexjoint.Controller.step while a fault holds: hold (the last good torque), zero, ramp (to zero at tau_rate_max); docs/deploy_faults.md",
            |s, i| s.safety.policy = [FaultPolicy::Hold, FaultPolicy::Zero, FaultPolicy::Ramp][i]),
@@ -308,10 +365,10 @@ pub static KEYS: &[Key] = &[
           "parameters drawn per run: a list of {key, dist, fraction}; key is a real-valued key or a signal term's number, e.g. disturbance.tau_f[0].amplitude"),
     front("montecarlo.error_bound", Kind::Float, POS, Default::Float(0.1), "a run meets the bound if RMS e <= this [rad]"),
     front("montecarlo.worst", Kind::Int, Rule::Ints(0, 100, "integers 0 ..= 100"), Default::Int(5), "worst runs written out for replay"),
-    float("controller.B0", POS, 0.11, "desired motor inertia [kg m^2] (eq. 2)", |s, x| s.b0 = x),
-    flag("controller.gravity_ff", false, "add g(q_d)/K to the motor reference", |s, b| s.gravity_ff = b),
-    float("controller.link.kp", NONNEG, 1.0, "proportional gain [rad/rad]", |s, x| s.link.kp = x),
-    float("controller.link.kd", NONNEG, 0.3, "derivative gain [s]", |s, x| s.link.kd = x),
+    float("controller.B0", POS, 0.11, "desired motor inertia [kg m^2] (eq. 2)", |s, x| s.controller.b0 = x),
+    flag("controller.gravity_ff", false, "add g(q_d)/K to the motor reference", |s, b| s.controller.gravity_ff = b),
+    float("controller.link.kp", NONNEG, 1.0, "proportional gain [rad/rad]", |s, x| s.controller.link.kp = x),
+    float("controller.link.kd", NONNEG, 0.3, "derivative gain [s]", |s, x| s.controller.link.kd = x),
     flag("controller.dob.enabled", true, "the disturbance observer on the link side (eqs. 6-11)", |s, b| s.dob_enabled = b),
     int("controller.dob.order", Rule::Ints(1, 6, "integers 1 ..= 6"), 2, "order m of Q(s)", |s, i| s.dob.order = i as usize),
     float("controller.dob.cutoff", POS, 50.0, "cut-off w of Q(s) [rad/s]", |s, x| s.dob.cutoff = x),
@@ -325,7 +382,7 @@ pub static KEYS: &[Key] = &[
     float("controller.idapbc.r4", NONNEG, 515.0, "eq. 26 damping", |s, x| s.matched_gains[1] = x),
     float("controller.idapbc.r5", NONNEG, 0.0, "eq. 26 damping (R_d PSD only for 0)", |s, x| s.matched_gains[2] = x),
     flag("controller.ismc.enabled", true, "integral sliding mode control around the motor law (eqs. 28-34)", |s, b| s.ismc_enabled = b),
-    float("controller.ismc.d_max", NONNEG, 110.0, "switching gain [N m] (eq. 34)", |s, x| s.d_max = x),
+    float("controller.ismc.d_max", NONNEG, 110.0, "switching gain [N m] (eq. 34)", |s, x| s.ismc.d_max = x),
     choice("controller.ismc.switching", SWITCHING, "sign", "switching function", |s, i| s.switching = i),
     float("controller.ismc.phi", POS, 1.0, "boundary-layer width (sat)", |s, x| s.phi = x),
     float("controller.ismc.k1", NONNEG, 1.65, "super-twisting gain k1 (T-eq. 45)", |s, x| s.k1 = x),
@@ -364,7 +421,7 @@ pub fn key_at(path: &str) -> Option<&'static Key> {
 /// The tables of the schema, in order, each with its parent ("" for the top level).
 pub fn tables() -> Vec<&'static str> {
     let mut out: Vec<&'static str> = Vec::new();
-    for k in KEYS {
+    for k in KEYS.iter() {
         let mut table = k.table();
         // A nested table brings its parents (controller.dob -> controller).
         let mut chain = Vec::new();
@@ -535,12 +592,7 @@ impl Address {
             return Err(format!("= {shown}: allowed values are {}", rule.allowed()));
         }
         match *self {
-            Address::Key(key) => match key.set {
-                Set::Float(f) => f(spec, x),
-                Set::Optional(f) => f(spec, Some(x)),
-                Set::Int(f) => f(spec, x as i64),
-                _ => unreachable!("an address names a number"),
-            },
+            Address::Key(key) => spec.set_number(key, Some(x)),
             Address::Term { signal, index, term_key } => return spec.set_term(signal.path, index, term_key, x),
         }
         Ok(())

@@ -30,9 +30,8 @@ fn scenario(ts: f64, t: f64) -> ScenarioSpec {
     for (path, x) in [("sim.metrics_from", 0.5), ("controller.dob.cutoff", 50.0)] {
         Param::parse(path).unwrap().set(&mut s, x).unwrap();
     }
-    (s.ts, s.t) = (ts, t);
-    s.tau_f = sine("disturbance.tau_f", 100.0, 5.0);
-    s.tau_ext = sine("disturbance.tau_ext", 10.0, 5.0);
+    (s.sim.ts, s.t) = (ts, t);
+    s.disturbances = Disturbances::paper_both();
     s.freeze_model();
     s
 }

@@ -145,7 +145,7 @@ fn default_object(py: Python, default: Default) -> PyObject {
 #[pyfunction]
 pub fn schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     let keys = PyList::empty(py);
-    for key in core_schema::KEYS {
+    for key in core_schema::KEYS.iter() {
         let d = PyDict::new(py);
         d.set_item("path", key.path)?;
         d.set_item("kind", key.kind.name())?;
@@ -175,11 +175,7 @@ pub fn schema<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     }
     let presets = PyDict::new(py);
     for (name, p) in core_schema::PRESETS {
-        let d = PyDict::new(py);
-        for (k, v) in [("M", p.m), ("mgl", p.mgl), ("K", p.k), ("D", p.d), ("B", p.b)] {
-            d.set_item(k, v)?;
-        }
-        presets.set_item(name, d)?;
+        presets.set_item(name, plant_dict(py, p)?)?;
     }
     let out = PyDict::new(py);
     out.set_item("keys", keys)?;
@@ -197,10 +193,11 @@ fn choices(rule: &core_schema::Rule) -> Vec<&'static str> {
     }
 }
 
+/// Plant parameters by their key names (`M`, `mgl`, ...).
 fn plant_dict<'py>(py: Python<'py>, p: &flexjoint_core::PlantParams) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    for (k, v) in [("M", p.m), ("mgl", p.mgl), ("K", p.k), ("D", p.d), ("B", p.b)] {
-        d.set_item(k, v)?;
+    for param in core_schema::PLANT_PARAMS {
+        d.set_item(param.name, (param.get)(p))?;
     }
     Ok(d)
 }

@@ -45,7 +45,7 @@ pub fn read<T: Tree>(root: T) -> Result<ScenarioSpec, String> {
         check_law_keys(idapbc)?;
     }
     let mut spec = ScenarioSpec::default();
-    for key in KEYS {
+    for key in KEYS.iter() {
         if let Some(node) = table(key.table()).and_then(|t| t.get(key.name())) {
             set(&mut spec, key, node)?;
         }
@@ -118,11 +118,7 @@ fn set<T: Tree>(spec: &mut ScenarioSpec, key: &Key, node: Node<T>) -> Result<(),
             if !rule.allows_number(x) {
                 return Err(refused(path, &py_float(x), rule));
             }
-            match key.set {
-                Set::Float(f) => f(spec, x),
-                Set::Optional(f) => f(spec, Some(x)),
-                _ => {}
-            }
+            spec.set_number(key, Some(x));
         }
         Kind::Int => {
             let i = match &node.value {
@@ -134,7 +130,7 @@ fn set<T: Tree>(spec: &mut ScenarioSpec, key: &Key, node: Node<T>) -> Result<(),
                 return Err(refused(path, &i.to_string(), rule));
             }
             if let Set::Int(f) = key.set {
-                f(spec, i);
+                f(spec, i); // an i64 as it is: a seed above 2^53 is not an f64
             }
         }
         Kind::Bool => {

@@ -1,9 +1,9 @@
 //! The typed scenario: every value a run or a controller reads, set key by key through the
-//! schema's setters ([`super::KEYS`]), checked as a whole ([`ScenarioSpec::check`]) and turned
+//! schema's setters ([`struct@super::KEYS`]), checked as a whole ([`ScenarioSpec::check`]) and turned
 //! into the core's typed parts ([`ScenarioSpec::run_spec`], [`ScenarioSpec::guard_params`]).
 
-use super::{py_float, Default, Key, Set, TermKey, KEYS};
-use crate::control::{ControllerConfig, DobInput, DobParams, FaultPolicy, GuardParams, IsmcParams, LinkPd, MotorLaw, Switching};
+use super::{py_float, Default, Key, Part, Set, TermKey, KEYS, PLANT_PARAMS};
+use crate::control::{ControllerConfig, DobParams, FaultPolicy, GuardParams, IsmcParams, MotorLaw, Switching};
 use crate::friction::Friction;
 use crate::plant::PlantParams;
 use crate::run_spec::RunSpec;
@@ -14,34 +14,32 @@ use crate::sim::{Disturbances, SimConfig};
 /// Most control periods one run may have (an hour at Ts = 1e-5 s fits).
 pub const MAX_STEPS: f64 = 1e9;
 
-/// A scenario as typed values. Build it with [`ScenarioSpec::default`] (every key's default)
-/// and the schema's setters; a reader ([`super::read`]) does both.
+/// A scenario as typed values: the core's typed parts, whole where a scenario table is one of
+/// them, so that a key's setter writes the field the run reads. Build it with
+/// [`ScenarioSpec::default`] (every key's default) and the schema's setters; a reader
+/// ([`super::read`]) does both.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScenarioSpec {
     pub plant: PlantParams,
-    /// The controller's model keys M, mgl, K, D, B; None: follows the plant's.
-    pub model: [Option<f64>; 5],
-    /// Physical plant = plant x these factors (the model keeps the plant's values).
-    pub mismatch: [f64; 5],
-    pub ts: f64,
-    pub substeps: usize,
+    /// The values of the controller's model keys the scenario sets ([`ScenarioSpec::model_set`]).
+    pub model: PlantParams,
+    /// Bit i: the model key of `PLANT_PARAMS[i]` is set; the others follow the plant.
+    pub model_set: u64,
+    /// Physical plant = plant x these factors, parameter by parameter.
+    pub mismatch: PlantParams,
+    /// The time grid (its `steps` come from `t` and `ts`), initial state, divergence limit.
+    pub sim: SimConfig,
     /// Horizon [s].
     pub t: f64,
-    pub max_abs: f64,
     pub metrics_from: f64,
-    pub x0: [f64; 4],
-    pub reference: Signal,
-    pub tau_f: Signal,
-    pub tau_ext: Signal,
+    pub disturbances: Disturbances,
     pub sensor: SensorParams,
     pub friction: Friction,
-    pub tau_max: Option<f64>,
-    pub reference_rate: f64,
     /// The fault-safe step's checks (its `tau_max` is the actuator's, set by `guard_params`).
     pub safety: GuardParams,
-    pub b0: f64,
-    pub gravity_ff: bool,
-    pub link: LinkPd,
+    /// The controller's own values (B0, link law, reference, actuator); its time step, model,
+    /// observer, motor law and ISMC are assembled by [`ScenarioSpec::controller_config`].
+    pub controller: ControllerConfig,
     pub dob_enabled: bool,
     pub dob: DobParams,
     /// `controller.idapbc.law = "matched"`.
@@ -51,7 +49,8 @@ pub struct ScenarioSpec {
     /// Kp, r4, r5 (law `matched`).
     pub matched_gains: [f64; 3],
     pub ismc_enabled: bool,
-    pub d_max: f64,
+    /// The ISMC's values; its switching function is assembled from the three below.
+    pub ismc: IsmcParams,
     /// Index in `controller.ismc.switching`'s choices: sign, sat, super_twisting.
     pub switching: usize,
     pub phi: f64,
@@ -60,45 +59,40 @@ pub struct ScenarioSpec {
 }
 
 /// Every field before the defaults are set; each is overwritten by its key's default.
-const BLANK: ScenarioSpec = ScenarioSpec {
-    plant: PlantParams::PAPER,
-    model: [None; 5],
-    mismatch: [1.0; 5],
-    ts: 0.0,
-    substeps: 0,
-    t: 0.0,
-    max_abs: 0.0,
-    metrics_from: 0.0,
-    x0: [0.0; 4],
-    reference: Signal::zero(),
-    tau_f: Signal::zero(),
-    tau_ext: Signal::zero(),
-    sensor: SensorParams::IDEAL,
-    friction: Friction { viscous: 0.0, coulomb: 0.0, speed: 0.0 },
-    tau_max: None,
-    reference_rate: 0.0,
-    safety: GuardParams::DEFAULT,
-    b0: 0.0,
-    gravity_ff: false,
-    link: LinkPd { kp: 0.0, kd: 0.0 },
-    dob_enabled: false,
-    dob: DobParams { order: 0, cutoff: 0.0, input: DobInput::Command },
-    matched_law: false,
-    paper_gains: [0.0; 3],
-    matched_gains: [0.0; 3],
-    ismc_enabled: false,
-    d_max: 0.0,
-    switching: 0,
-    phi: 0.0,
-    k1: 0.0,
-    k2: 0.0,
-};
+fn blank() -> ScenarioSpec {
+    let controller = ControllerConfig::paper_proposed(0.0);
+    ScenarioSpec {
+        plant: PlantParams::PAPER,
+        model: PlantParams::PAPER,
+        model_set: 0,
+        mismatch: PlantParams::PAPER,
+        sim: SimConfig { ts: 0.0, substeps: 0, steps: 0, x0: [0.0; 4], max_abs: 0.0 },
+        t: 0.0,
+        metrics_from: 0.0,
+        disturbances: Disturbances::default(),
+        sensor: SensorParams::IDEAL,
+        friction: Friction { viscous: 0.0, coulomb: 0.0, speed: 0.0 },
+        safety: GuardParams::DEFAULT,
+        dob: controller.dob.expect("the proposed controller has a DOB"),
+        ismc: controller.ismc.expect("the proposed controller has an ISMC"),
+        controller,
+        dob_enabled: false,
+        matched_law: false,
+        paper_gains: [0.0; 3],
+        matched_gains: [0.0; 3],
+        ismc_enabled: false,
+        switching: 0,
+        phi: 0.0,
+        k1: 0.0,
+        k2: 0.0,
+    }
+}
 
 impl core::default::Default for ScenarioSpec {
     /// Every key at its default (the schema's, through the keys' own setters).
     fn default() -> Self {
-        let mut spec = BLANK;
-        for key in KEYS {
+        let mut spec = blank();
+        for key in KEYS.iter() {
             spec.set_default(key);
         }
         spec
@@ -109,8 +103,8 @@ impl ScenarioSpec {
     /// Sets `key` to its default (a key whose default is none is left unset).
     pub fn set_default(&mut self, key: &Key) {
         match (key.set, key.default) {
-            (Set::Float(f), Default::Float(x)) => f(self, x),
-            (Set::Optional(f), Default::None) => f(self, None),
+            (Set::Float(_) | Set::Plant(..), Default::Float(x)) => self.set_number(key, Some(x)),
+            (Set::Optional(_) | Set::Plant(Part::Model, _), Default::None) => self.set_number(key, None),
             (Set::Int(f), Default::Int(i)) => f(self, i),
             (Set::Bool(f), Default::Bool(b)) => f(self, b),
             (Set::Choice(f), Default::Str(name)) => f(self, key.rule.choice(name).expect("a default is one of the choices")),
@@ -119,12 +113,30 @@ impl ScenarioSpec {
         }
     }
 
+    /// Sets the number key `key` (checked against its rule by the caller); None unsets a key
+    /// whose default is none. Keys of other kinds are left alone.
+    pub fn set_number(&mut self, key: &Key, x: Option<f64>) {
+        match (key.set, x) {
+            (Set::Float(f), Some(x)) => f(self, x),
+            (Set::Optional(f), x) => f(self, x),
+            (Set::Int(f), Some(x)) => f(self, x as i64),
+            (Set::Plant(Part::Plant, i), Some(x)) => (PLANT_PARAMS[i].set)(&mut self.plant, x),
+            (Set::Plant(Part::Mismatch, i), Some(x)) => (PLANT_PARAMS[i].set)(&mut self.mismatch, x),
+            (Set::Plant(Part::Model, i), Some(x)) => {
+                (PLANT_PARAMS[i].set)(&mut self.model, x);
+                self.model_set |= 1 << i;
+            }
+            (Set::Plant(Part::Model, i), None) => self.model_set &= !(1 << i),
+            _ => {}
+        }
+    }
+
     /// The signal at `path` (`disturbance.tau_f`).
     pub fn signal(&self, path: &str) -> &Signal {
         match path {
-            "reference.q_d" => &self.reference,
-            "disturbance.tau_f" => &self.tau_f,
-            _ => &self.tau_ext,
+            "reference.q_d" => &self.controller.reference,
+            "disturbance.tau_f" => &self.disturbances.tau_f,
+            _ => &self.disturbances.tau_ext,
         }
     }
 
@@ -133,9 +145,9 @@ impl ScenarioSpec {
     /// duration of 0 can fail.
     pub fn set_term(&mut self, path: &'static str, index: usize, key: &TermKey, x: f64) -> Result<(), String> {
         let signal = match path {
-            "reference.q_d" => &mut self.reference,
-            "disturbance.tau_f" => &mut self.tau_f,
-            _ => &mut self.tau_ext,
+            "reference.q_d" => &mut self.controller.reference,
+            "disturbance.tau_f" => &mut self.disturbances.tau_f,
+            _ => &mut self.disturbances.tau_ext,
         };
         let mut terms = [Term::ZERO; MAX_TERMS];
         let n = signal.terms().len();
@@ -149,33 +161,44 @@ impl ScenarioSpec {
 
     /// The controller's model: the model keys set, else the plant's values.
     pub fn model(&self) -> PlantParams {
-        let p = self.plant;
-        let [m, mgl, k, d, b] = self.model;
-        PlantParams { m: m.unwrap_or(p.m), mgl: mgl.unwrap_or(p.mgl), k: k.unwrap_or(p.k), d: d.unwrap_or(p.d), b: b.unwrap_or(p.b) }
+        let mut m = self.plant;
+        for (_, p) in PLANT_PARAMS.iter().enumerate().filter(|(i, _)| self.model_set & (1 << i) != 0) {
+            (p.set)(&mut m, (p.get)(&self.model));
+        }
+        m
+    }
+
+    /// The physical plant: the plant's values times the mismatch factors.
+    pub fn physical_plant(&self) -> PlantParams {
+        let mut p = self.plant;
+        for param in PLANT_PARAMS {
+            (param.set)(&mut p, (param.get)(&self.plant) * (param.get)(&self.mismatch));
+        }
+        p
     }
 
     /// Makes the model explicit (every model key set to its effective value), so that later
     /// changes of the plant change the true plant only, as batch overrides do.
     pub fn freeze_model(&mut self) {
-        let m = self.model();
-        self.model = [Some(m.m), Some(m.mgl), Some(m.k), Some(m.d), Some(m.b)];
+        self.model = self.model();
+        self.model_set = (1 << PLANT_PARAMS.len()) - 1;
     }
 
     /// Control periods of the run: T / Ts, rounded.
     pub fn steps(&self) -> f64 {
-        (self.t / self.ts).round()
+        (self.t / self.sim.ts).round()
     }
 
     /// The latest start of the metrics window that still holds a control period: the start of
     /// the last period, (steps - 1) Ts [s].
     pub fn metrics_from_limit(&self) -> f64 {
-        (self.steps() - 1.0) * self.ts
+        (self.steps() - 1.0) * self.sim.ts
     }
 
     /// The checks between keys (each key's own range is checked when it is set).
     pub fn check(&self) -> Result<(), String> {
-        if self.ts > self.t {
-            return Err(format!("sim.Ts = {}: allowed values are <= sim.T = {}", py_float(self.ts), py_float(self.t)));
+        if self.sim.ts > self.t {
+            return Err(format!("sim.Ts = {}: allowed values are <= sim.T = {}", py_float(self.sim.ts), py_float(self.t)));
         }
         if self.steps() > MAX_STEPS {
             return Err(format!("sim.T / sim.Ts = {:.3e} periods: allowed at most 1e+09", self.steps()));
@@ -237,17 +260,12 @@ impl ScenarioSpec {
             _ => Switching::SuperTwisting { k1: self.k1, k2: self.k2 },
         };
         ControllerConfig {
-            ts: self.ts,
+            ts: self.sim.ts,
             model: self.model(),
-            b0: self.b0,
-            reference: self.reference,
-            link: self.link,
             dob: self.dob_enabled.then_some(self.dob),
-            gravity_ff: self.gravity_ff,
             motor,
-            ismc: self.ismc_enabled.then_some(IsmcParams { d_max: self.d_max, switching }),
-            tau_max: self.tau_max,
-            reference_rate: self.reference_rate,
+            ismc: self.ismc_enabled.then_some(IsmcParams { switching, ..self.ismc }),
+            ..self.controller
         }
     }
 
@@ -255,21 +273,17 @@ impl ScenarioSpec {
     /// time grid, the disturbances, the sensor and the friction (None when both coefficients
     /// are 0).
     pub fn run_spec(&self) -> RunSpec {
-        let p = self.plant;
-        let f = self.mismatch;
-        let plant = PlantParams { m: p.m * f[0], mgl: p.mgl * f[1], k: p.k * f[2], d: p.d * f[3], b: p.b * f[4] };
         let friction = (self.friction.viscous != 0.0 || self.friction.coulomb != 0.0).then_some(self.friction);
         // A sensor without noise, quantisation or delay measures exactly, whatever its seed.
         let s = self.sensor;
         let ideal = s.noise_std == [0.0; 4] && s.counts_per_rev == 0 && s.delay == 0;
-        let sensor = if ideal { SensorParams::IDEAL } else { s };
         RunSpec {
-            plant,
+            plant: self.physical_plant(),
             controller: self.controller_config(),
-            sim: SimConfig { ts: self.ts, substeps: self.substeps, steps: self.steps() as usize, x0: self.x0, max_abs: self.max_abs },
-            disturbances: Disturbances { tau_f: self.tau_f, tau_ext: self.tau_ext },
+            sim: SimConfig { steps: self.steps() as usize, ..self.sim },
+            disturbances: self.disturbances,
             window_start: self.metrics_from,
-            sensor,
+            sensor: if ideal { SensorParams::IDEAL } else { s },
             friction,
         }
     }
@@ -277,7 +291,7 @@ impl ScenarioSpec {
     /// The checks and limits of the fault-safe per-step controller, with the output limit
     /// `actuator.tau_max`.
     pub fn guard_params(&self) -> GuardParams {
-        GuardParams { tau_max: self.tau_max, ..self.safety }
+        GuardParams { tau_max: self.controller.tau_max, ..self.safety }
     }
 }
 
