@@ -24,16 +24,11 @@ fn main() {
     if only == "batch" {
         // Profiling aid: the batch engine alone, 2,000 runs (or the third argument) of 10 s at
         // Ts = 1e-3 s, plant.K varied.
-        let setup = Setup::proposed_both(1e-3, 10_000);
-        let base = flexjoint_core::batch::RunSpec {
-            plant: setup.plant,
-            controller: setup.controller,
-            sim: setup.sim,
-            disturbances: setup.disturbances,
-            window_start: setup.window_start,
-            sensor: flexjoint_core::sensor::SensorParams::IDEAL,
-            friction: None,
-        };
+        // proposed_both through the scenario schema (its defaults are the paper's), model frozen.
+        let mut base = flexjoint_core::schema::ScenarioSpec::default();
+        (base.sim.ts, base.t) = (1e-3, 10.0);
+        base.disturbances = flexjoint_core::Disturbances::paper_both();
+        base.freeze_model();
         let runs: usize = std::env::args().nth(3).and_then(|a| a.parse().ok()).unwrap_or(2000);
         let k: Vec<f64> = (0..runs).map(|i| 80.0 + 0.02 * i as f64).collect();
         let params = [flexjoint_core::batch::Param::parse("plant.K").unwrap()];
