@@ -1,9 +1,12 @@
-"""Scenario files: loading, validation and conversion for the core.
+"""Scenario files: loading, validation and the plain view Python works with.
 
 A scenario is a TOML file that sets everything a run needs — plant, the controller's nominal
 model, each controller block and its parameters, sample period, horizon, reference and
-disturbances. ``docs/scenarios.md`` lists every key. Unknown keys, wrong types and out-of-range
-values raise :class:`ScenarioError` naming the key and what is allowed.
+disturbances. ``docs/scenarios.md`` lists every key. The keys, their types, allowed values,
+defaults and docs are the core's schema (``crates/flexjoint-core/src/schema.rs``, through
+``flexjoint._core.schema``), and the core's reader checks a scenario (docs/architecture.md):
+unknown keys, wrong types and out-of-range values raise :class:`ScenarioError` naming the key and
+what is allowed, the same from Python as from the C ABI.
 """
 
 from __future__ import annotations

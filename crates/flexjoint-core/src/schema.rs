@@ -418,8 +418,12 @@ pub fn key_at(path: &str) -> Option<&'static Key> {
     KEYS.iter().find(|k| k.path == path)
 }
 
-/// The tables of the schema, in order, each with its parent ("" for the top level).
+/// The tables of the schema, in order, each after its parent ("" for the top level).
 pub fn tables() -> Vec<&'static str> {
+    TABLES.clone()
+}
+
+static TABLES: LazyLock<Vec<&'static str>> = LazyLock::new(|| {
     let mut out: Vec<&'static str> = Vec::new();
     for k in KEYS.iter() {
         let mut table = k.table();
@@ -440,7 +444,7 @@ pub fn tables() -> Vec<&'static str> {
         }
     }
     out
-}
+});
 
 /// The names a table may hold: its keys, then its sub-tables (for messages).
 pub fn names_in(table: &str) -> Vec<&'static str> {
@@ -628,5 +632,27 @@ mod tests {
         assert_eq!(spec.plant, PlantParams::PAPER);
         assert_eq!(tables()[..4], ["", "plant", "model", "sim"]);
         assert_eq!(names_in("controller"), ["B0", "gravity_ff", "link", "dob", "idapbc", "ismc"]);
+    }
+
+    #[test]
+    fn the_defaults_are_the_papers_proposed_controller() {
+        let spec = ScenarioSpec::default();
+        assert_eq!(spec.controller_config(), ControllerConfig::paper_proposed(1e-4));
+        assert_eq!(spec.guard_params(), GuardParams::DEFAULT);
+        let run = spec.run_spec();
+        assert_eq!((run.plant, run.sim.steps, run.window_start, run.friction), (PlantParams::PAPER, 100_000, 2.0, None));
+    }
+
+    #[test]
+    fn a_model_key_set_keeps_its_value_when_the_plant_changes() {
+        let mut spec = ScenarioSpec::default();
+        let (plant_k, model_k) = (key_at("plant.K").unwrap(), key_at("model.K").unwrap());
+        spec.set_number(model_k, Some(90.0));
+        spec.set_number(plant_k, Some(150.0));
+        assert_eq!((spec.model().k, spec.model().d, spec.run_spec().plant.k), (90.0, PlantParams::PAPER.d, 150.0));
+        spec.set_number(model_k, None);
+        assert_eq!(spec.model().k, 150.0, "an unset model key follows the plant");
+        spec.set_number(key_at("mismatch.K").unwrap(), Some(1.2));
+        assert_eq!((spec.model().k, spec.run_spec().plant.k), (150.0, 150.0 * 1.2));
     }
 }
