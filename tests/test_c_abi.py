@@ -3,9 +3,9 @@
 - The C closed loop (examples/c/closed_loop.c: its own plant, the controller through the static
   library) recorded its measurements and outputs; fed to `flexjoint.Controller.step`, the same
   measurements give the same torques and signals, to the bit.
-- Through the shared library (ctypes), every paper scenario, written complete as
-  `Scenario.to_toml_dict` writes it, gives the controller that `Scenario.to_core` gives the
-  Python bindings: the one reader of the controller's keys, read from a TOML table and a dict.
+- Through the shared library (ctypes), every paper scenario, written as
+  `Scenario.to_toml_dict` writes it, gives the controller that the Python bindings build: the
+  core's one reader of scenarios (`flexjoint_core::schema::read`), on a TOML table and a dict.
 
 The programs are built by `make c-examples` (run here when they are missing).
 """
@@ -116,11 +116,11 @@ def test_c_abi_names_the_key_of_bad_input(lib):
     raw["controller"]["dob"]["order"] = "two"
     error = ctypes.create_string_buffer(256)
     assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
-    assert error.value.decode() == "controller.dob.order: expected an integer >= 0, got string"
+    assert error.value.decode() == 'controller.dob.order: expected int, got string "two"'
     raw = scenario.to_toml_dict()
-    del raw["controller"]["idapbc"]["Kf"]
+    raw["controller"]["idapbc"]["Kf"] = 1.0
     assert not lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
-    assert error.value.decode() == "controller.idapbc.Kf: missing"
+    assert error.value.decode() == "controller.idapbc.Kf = 1.0: allowed values are finite numbers <= 0"
     assert lib.flexjoint_version().decode() == flexjoint.__version__
 
 
@@ -140,3 +140,29 @@ def test_c_abi_faults_follow_the_scenarios_safety_table_as_python_does(lib, poli
             assert out.tau_m.hex() == tau_m.hex(), f"{policy} at k = {k}"
             assert out.status == int(ctrl.last["status"])
         assert out.status == 4  # latched
+
+
+from test_schema import RULED, base_of, with_key  # noqa: E402 - the probes of the schema's rules
+
+
+#: TOML integers are 64-bit: larger probes cannot be written to a file.
+C_PROBES = [(k, v) for k, v in RULED if not (isinstance(v, int) and abs(v) >= 2**63)]
+
+
+@pytest.mark.parametrize("key, value", C_PROBES, ids=[f"{k}={v!r}" for k, v in C_PROBES])
+def test_python_and_the_c_abi_accept_and_refuse_the_same_values(lib, key, value):
+    """Each key at the edges of its allowed values: a controller made through the C ABI and one
+    made by flexjoint.Controller are both made, or both refused with the same message."""
+    raw = load_scenario(SCENARIO).to_toml_dict()
+    if base_of(key):  # a gain of the matched law: that law, without the paper's gains
+        raw["controller"]["idapbc"] = {"law": "matched"}
+    raw = with_key(raw, key, value)
+    try:
+        flexjoint.Controller(flexjoint.scenario_from_dict(raw))
+        python = None
+    except flexjoint.ScenarioError as e:
+        python = str(e)
+    error = ctypes.create_string_buffer(512)
+    handle = lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
+    lib.flexjoint_controller_free(handle)
+    assert (None if handle else error.value.decode()) == python

@@ -29,7 +29,7 @@ use crate::plant::{PlantParams, States};
 use crate::sensor::{Ideal, Sense, Sensor};
 use crate::sim::{advance, Data, Divergence, Model, Recorder, SimConfig};
 pub use crate::run_spec::{RunSource, RunSpec};
-pub use params::{Overrides, Param};
+pub use params::{overridden, Overrides, Param};
 
 mod params;
 
