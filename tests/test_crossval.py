@@ -19,8 +19,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import flexjoint
+from flexjoint import _core
 from flexjoint.backends.loop import run_loop
-from flexjoint.backends.mujoco import _signal
 
 PAPER = Path(__file__).resolve().parent.parent / "scenarios" / "paper"
 SCENARIOS = sorted(p.stem for p in PAPER.glob("*.toml"))
@@ -34,8 +34,7 @@ class ScipyPlant:
         p = scenario.to_core()["plant"]  # the physical plant
         self.m, self.mgl, self.k, self.d, self.b = p["M"], p["mgl"], p["K"], p["D"], p["B"]
         self.ts = scenario.get("sim.Ts")
-        self.tau_f = _signal(scenario.get("disturbance.tau_f"))
-        self.tau_ext = _signal(scenario.get("disturbance.tau_ext"))
+        self.disturbances = _core.Disturbances(scenario.to_core())
 
     def reset(self, x0):
         self.x = np.array(x0, dtype=float)
@@ -45,9 +44,10 @@ class ScipyPlant:
 
     def advance(self, t, tau_m):
         def rhs(tt, x):
+            tau_f, tau_ext = self.disturbances.at(tt)
             tau = self.k * (x[2] - x[0]) + self.d * (x[3] - x[1])
-            return [x[1], (tau + self.tau_ext(tt) - self.mgl * math.sin(x[0])) / self.m,
-                    x[3], (tau_m + self.tau_f(tt) - tau) / self.b]
+            return [x[1], (tau + tau_ext - self.mgl * math.sin(x[0])) / self.m,
+                    x[3], (tau_m + tau_f - tau) / self.b]
 
         sol = solve_ivp(rhs, (t, t + self.ts), self.x, method="DOP853", rtol=1e-10, atol=1e-12)
         assert sol.success, sol.message
@@ -83,12 +83,19 @@ def test_crossval_detects_a_disturbance_held_over_the_period():
     # value at t_k instead of evaluating it inside the period moves q by far more than 1e-6 rad.
     s = flexjoint.load_scenario(PAPER / "idapbc_mismatched.toml").with_values({"sim.T": 1.0, "sim.metrics_from": 0.5})
 
+    class Held:
+        def __init__(self, values):
+            self.values = values
+
+        def at(self, _t):
+            return self.values
+
     class HeldPlant(ScipyPlant):
         def advance(self, t, tau_m):
-            f, e = self.tau_f(t), self.tau_ext(t)
-            self.tau_f, self.tau_ext, keep = (lambda _t: f), (lambda _t: e), (self.tau_f, self.tau_ext)
+            keep = self.disturbances
+            self.disturbances = Held(keep.at(t))
             super().advance(t, tau_m)
-            self.tau_f, self.tau_ext = keep
+            self.disturbances = keep
 
     held = run_loop(s, HeldPlant(s))
     core = flexjoint.simulate(s)

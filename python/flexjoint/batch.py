@@ -21,12 +21,12 @@ import numpy as np
 
 from . import _core
 from .progress import is_callback, progress_bar
-from .result import METRIC_DOCS
+from .names import METRIC_NAMES
 from .scenario import (_PLANT_KEYS, SCHEMA, SIGNALS, TERM_PATH, Scenario, ScenarioError, as_scenario, metrics_from_error,
                        metrics_from_limit, number_field, validate)
 
-#: Metric columns of a batch, in order (see ``flexjoint.result.METRIC_DOCS``).
-METRICS = tuple(METRIC_DOCS)
+#: Metric columns of a batch, in order (see ``flexjoint.names.METRIC_DOCS``).
+METRICS = METRIC_NAMES
 
 #: Columns that say how each run ended.
 STATUS = ("steps", "completed", "diverged", "divergence_t", "divergence_value", "divergence_signal")

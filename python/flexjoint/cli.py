@@ -8,19 +8,13 @@ import importlib
 import sys
 from importlib import metadata
 
+from .commands._exit import EXIT_BAD_INPUT, EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNSTABLE
 from .commands._inputs import InputError
 from .result import SimulationDiverged
 from .scenario import ScenarioError
 
 #: Subcommands, in the order ``flexjoint --help`` lists them.
 COMMANDS = ["analyze", "chattering", "convergence", "montecarlo", "reproduce", "simulate", "tune"]
-
-#: Exit statuses; ``flexjoint --help`` and the README list them.
-EXIT_OK = 0
-EXIT_UNSTABLE = 1
-EXIT_BAD_INPUT = 2
-EXIT_DIVERGED = 3
-EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report a command stopped by Ctrl-C
 
 EPILOG = f"""\
 exit status:

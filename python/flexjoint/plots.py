@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from .envelope import envelope
-from .result import UNITS
+from .names import UNITS
 
 LABELS = {
     "idapbc_none": "IDA-PBC, no disturbance",

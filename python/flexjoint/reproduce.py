@@ -104,7 +104,7 @@ def verdict_table(verdicts: dict[str, list[claims.Verdict]], labels: dict[str, s
 
 
 def _metrics_table(runs) -> str:
-    keys = ["rms_e", "max_e", "iae", "peak_tau_m", "tv_tau_m", "rms_track", "max_sigma", "tv_th_d"]
+    keys = [k for k in METRIC_DOCS if k != "window"]  # every metric of the run; the window is in the text
     lines = ["| run | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
     for name, r in runs.items():
         m = r.metrics()

@@ -7,27 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .names import METRIC_DOCS, UNITS
+from .plots import plot_result
 from .scenario import Scenario
 
-#: Units of the logged signals, for plot labels and the CSV header.
-UNITS = {
-    "t": "s", "q": "rad", "dq": "rad/s", "th": "rad", "dth": "rad/s", "q_d": "rad", "th_d": "rad",
-    "tau": "N m", "u0": "N m", "u_d": "N m", "tau_m": "N m", "sigma": "rad/(s kg m^2)", "dhat": "rad",
-    "e": "rad",
-}
-
-#: Human-readable names of the metrics (``docs/theory.md``, section Metrics).
-METRIC_DOCS = {
-    "rms_e": "RMS of e = q - q_d over the window [rad]",
-    "max_e": "max |e| over the window [rad]",
-    "iae": "integral of |e| over the whole run [rad s]",
-    "peak_tau_m": "max |tau_m| over the whole run [N m]",
-    "tv_tau_m": "total variation of tau_m per second over the window [N m/s]",
-    "rms_track": "RMS of th - th_d over the window [rad]",
-    "max_sigma": "max |sigma| over the window",
-    "tv_th_d": "total variation of th_d per second over the window [rad/s]",
-    "window": "duration of the metrics window [s]",
-}
+__all__ = ["METRIC_DOCS", "NoTrajectoryError", "SimulationDiverged", "SimulationResult", "UNITS"]
 
 
 class SimulationDiverged(RuntimeError):
@@ -131,6 +115,4 @@ class SimulationResult:
         """Signals against time, one panel per item of ``panels`` (a name, or a tuple of names
         sharing a panel); saves to ``path`` if given (creating its folder). Returns the matplotlib Figure."""
         self._require_trajectory("plot")
-        from .plots import plot_result
-
         return plot_result(self, panels, path)

@@ -11,6 +11,7 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
+use crate::metrics::{metric_values, METRIC_NAMES};
 use crate::spec::{guarded, spec};
 
 /// The runs of a batch.
@@ -130,19 +131,9 @@ impl BatchJob {
 fn rows_to_dict<'py>(py: Python<'py>, rows: &[RunRow]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let metric = |f: fn(&RunRow) -> f64| rows.iter().map(f).collect::<Vec<f64>>();
-    let columns: [(&str, fn(&RunRow) -> f64); 9] = [
-        ("rms_e", |r| r.metrics.rms_e),
-        ("max_e", |r| r.metrics.max_e),
-        ("iae", |r| r.metrics.iae),
-        ("peak_tau_m", |r| r.metrics.peak_tau_m),
-        ("tv_tau_m", |r| r.metrics.tv_tau_m),
-        ("rms_track", |r| r.metrics.rms_track),
-        ("max_sigma", |r| r.metrics.max_sigma),
-        ("tv_th_d", |r| r.metrics.tv_th_d),
-        ("window", |r| r.metrics.window),
-    ];
-    for (name, f) in columns {
-        d.set_item(name, metric(f).into_pyarray(py))?;
+    let values: Vec<[f64; 9]> = rows.iter().map(|r| metric_values(&r.metrics)).collect();
+    for (i, name) in METRIC_NAMES.iter().enumerate() {
+        d.set_item(name, values.iter().map(|v| v[i]).collect::<Vec<f64>>().into_pyarray(py))?;
     }
     d.set_item("steps", rows.iter().map(|r| r.steps as i64).collect::<Vec<i64>>().into_pyarray(py))?;
     d.set_item("completed", rows.iter().map(|r| r.completed).collect::<Vec<bool>>().into_pyarray(py))?;

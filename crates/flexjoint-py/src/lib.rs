@@ -4,13 +4,15 @@
 //! as `RuntimeError`, never a crash.
 
 mod batch;
+mod metrics;
 mod spec;
 
 use flexjoint_core::batch::RunSpec;
 use flexjoint_core::friction::{Friction, MotorFriction, NoFriction};
 use flexjoint_core::sensor::{Ideal, Sense, Sensor, SensorParams};
 use flexjoint_core::sim::{advance_with, Recorder, RunProgress, SimOutcome, TrajectoryLog};
-use flexjoint_core::{ControlOutput, Controller, FaultStatus, GuardedController, GuardedOutput, Metrics, MetricsSummary};
+use flexjoint_core::{ControlOutput, Controller, FaultStatus, GuardedController, GuardedOutput, Metrics};
+use metrics::{divergence_dict, metrics_dict};
 use numpy::{IntoPyArray, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PySlice};
@@ -98,17 +100,6 @@ fn output_dict<'py>(py: Python<'py>, o: &ControlOutput) -> PyResult<Bound<'py, P
     Ok(d)
 }
 
-pub(crate) fn metrics_dict<'py>(py: Python<'py>, m: &MetricsSummary) -> PyResult<Bound<'py, PyDict>> {
-    let d = PyDict::new(py);
-    for (k, v) in [
-        ("rms_e", m.rms_e), ("max_e", m.max_e), ("iae", m.iae), ("peak_tau_m", m.peak_tau_m), ("tv_tau_m", m.tv_tau_m),
-        ("rms_track", m.rms_track), ("max_sigma", m.max_sigma), ("tv_th_d", m.tv_th_d), ("window", m.window),
-    ] {
-        d.set_item(k, v)?;
-    }
-    Ok(d)
-}
-
 /// Runs one scenario. Returns a dict: `columns` (name -> numpy array, every `decimate`-th
 /// period; empty when `log` is false), `metrics`, `steps` and `divergence` (None or a dict with
 /// t, signal, value). `progress(periods_done, periods_total)`, if given, is called after each
@@ -151,16 +142,7 @@ fn simulate<'py>(
         result.set_item("columns", columns)?;
         result.set_item("metrics", metrics_dict(py, &recorder.0.summary())?)?;
         result.set_item("steps", outcome.steps)?;
-        match outcome.divergence {
-            None => result.set_item("divergence", py.None())?,
-            Some(d) => {
-                let div = PyDict::new(py);
-                div.set_item("t", d.t)?;
-                div.set_item("signal", d.signal)?;
-                div.set_item("value", d.value)?;
-                result.set_item("divergence", div)?;
-            }
-        }
+        result.set_item("divergence", outcome.divergence.map(|d| divergence_dict(py, &d)).transpose()?)?;
         Ok(result)
     })
 }
@@ -237,5 +219,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<CoreController>()?;
     m.add_class::<batch::BatchJob>()?;
+    metrics::register(m)?;
     Ok(())
 }

@@ -14,39 +14,20 @@ The model (:func:`model_xml`):
 
 MuJoCo integrates with its RK4 integrator at h = Ts/substeps, contacts and constraints off.
 The disturbances enter as applied joint forces (``qfrc_applied``): tau_f on the motor hinge,
-tau_ext on the link hinge, evaluated at the midpoint t + h/2 of each MuJoCo step (MuJoCo holds
-applied forces over a step; the midpoint keeps that second-order accurate).
+tau_ext on the link hinge, evaluated by the core (``_core.Disturbances``, the code of its own loop)
+at the midpoint t + h/2 of each MuJoCo step (MuJoCo holds applied forces over a step; the
+midpoint keeps that second-order accurate).
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from .. import _core
 from ..scenario import ScenarioError
 
 #: Gravity used in the model [m/s^2]; only the product mgl matters.
 GRAVITY = 9.81
-
-
-def _signal(terms):
-    """A Python function for a scenario signal (constant, step, sine and quintic terms)."""
-
-    def value(t: float) -> float:
-        v = 0.0
-        for term in terms:
-            kind, a = term["kind"], term["amplitude"]
-            if kind == "constant":
-                v += a
-            elif kind == "quintic":  # T-eq. 48
-                r = min(max((t - term["t0"]) / term["duration"], 0.0), 1.0)
-                v += a * r**3 * (10 - 15 * r + 6 * r**2)
-            elif t >= term["t0"]:
-                v += a if kind == "step" else a * math.sin(term["omega"] * (t - term["t0"]) + term["phase"])
-        return v
-
-    return value
 
 
 def model_xml(plant: dict, timestep: float, motor_damping: float = 0.0) -> str:
@@ -137,8 +118,8 @@ class MujocoPlant:
         self._link = self.model.jnt_dofadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "link")]
         self._qm = self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "motor")]
         self._ql = self.model.jnt_qposadr[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, "link")]
-        self.tau_f = _signal(scenario.get("disturbance.tau_f"))
-        self.tau_ext = _signal(scenario.get("disturbance.tau_ext"))
+        # Evaluated by the core, as its own loop evaluates them at every RK4 stage.
+        self.disturbances = _core.Disturbances(core)
 
     def reset(self, x0) -> None:
         """Sets (q, q', th, th') at t = 0."""
@@ -164,7 +145,7 @@ class MujocoPlant:
         d, h = self.data, self.h
         d.ctrl[0] = tau_m
         for j in range(self.substeps):
-            mid = t + (j + 0.5) * h
-            d.qfrc_applied[self._motor] = self.tau_f(mid)
-            d.qfrc_applied[self._link] = self.tau_ext(mid)
+            tau_f, tau_ext = self.disturbances.at(t + (j + 0.5) * h)
+            d.qfrc_applied[self._motor] = tau_f
+            d.qfrc_applied[self._link] = tau_ext
             self._mj.mj_step(self.model, d)

@@ -11,9 +11,9 @@ import sys
 from pathlib import Path
 
 from .. import strictjson
-from ..cli import EXIT_INTERRUPTED
 from ..files import staged
 from ..montecarlo import histogram, montecarlo, summary_markdown, write_worst
+from ._exit import EXIT_INTERRUPTED
 from ._inputs import (add_set_argument, assignments, check_out_folder, non_negative_int, positive_int,
                       scenario_argument)
 

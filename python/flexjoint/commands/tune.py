@@ -16,9 +16,9 @@ import time
 from pathlib import Path
 
 from ..certificate import TuningFailed, tune, write
-from ..cli import EXIT_INTERRUPTED, EXIT_UNSTABLE
 from ..files import staged
 from ..tuning import Settings
+from ._exit import EXIT_INTERRUPTED, EXIT_UNSTABLE
 from ._inputs import add_set_argument, assignments, check_out_folder, non_negative_int, positive_int, scenario_argument
 
 
