@@ -9,7 +9,15 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["simulate", "CoreController", "BatchJob"]
+__all__ = [
+    "simulate", "CoreController", "BatchJob", "METRIC_NAMES", "LOG_COLUMNS", "Metrics", "DivergenceCheck", "Signal",
+    "Disturbances",
+]
+
+#: The metrics of a run, in the order of the core's ``MetricsSummary``.
+METRIC_NAMES: tuple[str, ...]
+#: The columns of a trajectory log, in the core's order (``TrajectoryLog::NAMES``).
+LOG_COLUMNS: tuple[str, ...]
 
 def simulate(
     scenario: dict[str, Any],
@@ -56,3 +64,48 @@ class BatchJob:
         """Asks the running batch to stop; runs not finished come back with ``completed = False``."""
     def run(self, threads: int = 0) -> dict[str, Any]:
         """Runs the batch: numpy arrays, one entry per run (metrics, steps, completed, divergence)."""
+
+@final
+class Metrics:
+    """The core's metrics accumulator (``flexjoint_core::Metrics``), one period or a block at a time."""
+
+    def __new__(cls, window_start: float, ts: float) -> Metrics: ...
+    def record(self, t: float, x: Sequence[float] | npt.NDArray[np.float64], out: dict[str, Any]) -> None:
+        """Records one period: the state measured at ``t`` and the controller's signals (``Controller.last``)."""
+    def record_columns(self, columns: dict[str, npt.NDArray[np.float64]]) -> None:
+        """Records consecutive periods given as the 13 columns of an undecimated log."""
+    @property
+    def periods(self) -> int:
+        """Periods recorded so far."""
+    def summary(self) -> dict[str, float]:
+        """The metrics so far, keyed by ``METRIC_NAMES``."""
+
+@final
+class DivergenceCheck:
+    """The divergence rule of the core's loop: ``|v| <= max_abs`` (NaN is not) for tau_m and the state."""
+
+    def __new__(cls, max_abs: float, ts: float) -> DivergenceCheck: ...
+    def torque(self, k: int, tau_m: float) -> dict[str, Any] | None:
+        """None, or the divergence ``{t, signal, value}`` of period ``k``'s torque at t = k Ts."""
+    def state(self, periods: int, x: Sequence[float] | npt.NDArray[np.float64]) -> dict[str, Any] | None:
+        """None, or the divergence of the state after ``periods`` periods, at t = periods Ts."""
+
+@final
+class Signal:
+    """A scenario signal (``flexjoint_core::Signal``) from its terms as ``Scenario.to_core`` gives them."""
+
+    def __new__(cls, terms: Sequence[dict[str, Any]], field: str) -> Signal: ...
+    def value(self, t: float) -> float:
+        """The value at ``t`` [s]."""
+    def derivative(self, t: float) -> float:
+        """The time derivative at ``t`` (steps contribute 0)."""
+    def values(self, t: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        """The values at the times of ``t``."""
+
+@final
+class Disturbances:
+    """A scenario's tau_f and tau_ext, evaluated as the core's loop evaluates them."""
+
+    def __new__(cls, scenario: dict[str, Any]) -> Disturbances: ...
+    def at(self, t: float) -> tuple[float, float]:
+        """(tau_f(t), tau_ext(t)) [N m]."""

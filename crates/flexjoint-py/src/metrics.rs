@@ -178,7 +178,7 @@ fn signal_field(field: &str) -> PyResult<&'static str> {
     })
 }
 
-fn terms<'py>(terms: &Bound<'py, PyAny>, field: &str) -> PyResult<Vec<Dict<'py>>> {
+fn term_tables<'py>(terms: &Bound<'py, PyAny>, field: &str) -> PyResult<Vec<Dict<'py>>> {
     let list: Vec<Bound<'py, PyDict>> =
         terms.extract().map_err(|e| PyValueError::new_err(format!("{field}: expected a list of term dicts ({e})")))?;
     Ok(list.into_iter().map(Dict).collect())
@@ -197,9 +197,9 @@ impl PySignal {
     /// `field` is the scenario signal the terms are: reference.q_d, disturbance.tau_f or
     /// disturbance.tau_ext (it names the signal in errors).
     #[new]
-    fn new(terms_: &Bound<PyAny>, field: &str) -> PyResult<Self> {
+    fn new(terms: &Bound<PyAny>, field: &str) -> PyResult<Self> {
         let field = signal_field(field)?;
-        Ok(PySignal { signal: flexjoint_core::spec::signal(&terms(terms_, field)?, field)? })
+        Ok(PySignal { signal: flexjoint_core::spec::signal(&term_tables(terms, field)?, field)? })
     }
 
     /// The value at `t` [s].
@@ -233,7 +233,7 @@ impl PyDisturbances {
     fn new(scenario: &Bound<PyDict>) -> PyResult<Self> {
         let read = |key: &str, field: &'static str| -> PyResult<Signal> {
             let item = scenario.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("scenario.{key}: missing")))?;
-            Ok(flexjoint_core::spec::signal(&terms(&item, field)?, field)?)
+            Ok(flexjoint_core::spec::signal(&term_tables(&item, field)?, field)?)
         };
         let disturbances = Disturbances { tau_f: read("tau_f", "disturbance.tau_f")?, tau_ext: read("tau_ext", "disturbance.tau_ext")? };
         Ok(PyDisturbances { sines: SharedSines::new(&disturbances) })
