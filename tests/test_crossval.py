@@ -103,7 +103,7 @@ def test_crossval_detects_a_disturbance_held_over_the_period():
 
 
 def test_python_loop_metrics_equal_the_core_metrics():
-    # Same definitions as metrics.rs: with solve_ivp agreeing to 1e-6 rad, the metrics agree too.
+    # The core's accumulator on both sides: with solve_ivp agreeing to 1e-6 rad, the metrics agree too.
     s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values({"sim.T": 2.5, "sim.metrics_from": 0.5})
     ref = run_loop(s, ScipyPlant(s), log=False).metrics()
     core = flexjoint.simulate(s, log=False).metrics()

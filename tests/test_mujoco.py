@@ -7,6 +7,8 @@ import numpy as np
 import pytest
 
 import flexjoint
+from flexjoint import _core
+from flexjoint.names import METRIC_NAMES
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -56,8 +58,26 @@ def test_mujoco_backend_tracks_builtin_simulator_over_10_s(name):
     assert len(mj["q"]) == len(core["q"])
     diff = np.abs(mj["q"] - core["q"]).max()
     assert diff < 1e-3, f"{name}: max |q_mujoco - q_core| = {diff:.3g} rad"
-    for key in ("rms_e", "max_e", "iae", "rms_track"):
-        assert mj.metrics()[key] == pytest.approx(core.metrics()[key], rel=1e-3, abs=1e-9), key
+    # Every metric, by the same accumulator: they differ only as much as the trajectories do
+    # (docs/backends.md; measured at most 5e-12 relative without disturbances, 5e-5 with them,
+    # in proposed_matched's one flipped switching decision), and the window is the same count
+    # of periods.
+    rel = 1e-10 if name.endswith("_none") else 5e-4
+    for key in METRIC_NAMES:
+        assert mj.metrics()[key] == pytest.approx(core.metrics()[key], rel=rel, abs=1e-12), key
+    assert mj.metrics()["window"] == core.metrics()["window"]
+
+
+def test_mujoco_metrics_are_the_core_metrics_of_its_trajectory():
+    # The backend's metrics are the core's accumulator over every period of its own run, bit
+    # for bit: fed the undecimated log as a block, it gives the same numbers.
+    s = flexjoint.load_scenario(PAPER / "proposed_both.toml").with_values(
+        {"sim.T": 1.0, "sim.metrics_from": 0.4, "sim.decimate": 1, "sim.backend": "mujoco"})
+    mj = flexjoint.simulate(s).check()
+    block = _core.Metrics(0.4, s.get("sim.Ts"))
+    block.record_columns(mj.columns)
+    for key in METRIC_NAMES:
+        assert np.float64(block.summary()[key]).view(np.uint64) == np.float64(mj.metrics()[key]).view(np.uint64), key
 
 
 def test_mujoco_backend_reports_divergence_like_the_core():
