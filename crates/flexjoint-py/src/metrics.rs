@@ -109,6 +109,8 @@ impl PyMetrics {
         if let Some((name, v)) = TrajectoryLog::NAMES.iter().zip(&views).find(|(_, v)| v.len() != rows) {
             return Err(PyValueError::new_err(format!("columns[{name:?}]: {} rows, but t has {rows}; all columns must have one row per period", v.len())));
         }
+        // Row i of all 13 columns at once.
+        #[allow(clippy::needless_range_loop)]
         for i in 0..rows {
             let x = [views[1][i], views[2][i], views[3][i], views[4][i]];
             let out = control_output(core::array::from_fn(|j| views[5 + j][i]));
@@ -233,7 +235,7 @@ impl PyDisturbances {
     fn new(scenario: &Bound<PyDict>) -> PyResult<Self> {
         let read = |key: &str, field: &'static str| -> PyResult<Signal> {
             let item = scenario.get_item(key)?.ok_or_else(|| PyValueError::new_err(format!("scenario.{key}: missing")))?;
-            Ok(flexjoint_core::spec::signal(&term_tables(&item, field)?, field)?)
+            flexjoint_core::spec::signal(&term_tables(&item, field)?, field)
         };
         let disturbances = Disturbances { tau_f: read("tau_f", "disturbance.tau_f")?, tau_ext: read("tau_ext", "disturbance.tau_ext")? };
         Ok(PyDisturbances { sines: SharedSines::new(&disturbances) })
