@@ -12,7 +12,7 @@ import flexjoint
 from flexjoint import _core
 from flexjoint.backends import run_loop
 from flexjoint.batch import METRICS
-from flexjoint.names import LOG_COLUMNS, METRIC_DOCS, METRIC_NAMES, STATE_NAMES as STATE
+from flexjoint.names import LOG_COLUMNS, METRIC_DOCS, METRIC_NAMES, STATE_NAMES as STATE, UNITS
 
 PAPER = Path(__file__).resolve().parent.parent / "scenarios" / "paper"
 SCENARIOS = sorted(p.stem for p in PAPER.glob("*.toml"))
@@ -67,6 +67,7 @@ def test_metric_names_are_the_cores_everywhere():
     batch = flexjoint.simulate_batch(s, {"plant.K": [100.0, 120.0]})
     assert all(len(batch[name]) == 2 for name in METRIC_NAMES)
     assert list(flexjoint.simulate(s).columns) == list(LOG_COLUMNS)
+    assert set(UNITS) == set(LOG_COLUMNS) | {"e"}  # every column has a unit, e = q - q_d too
 
 
 # -- metrics ----------------------------------------------------------------------------------
