@@ -55,9 +55,11 @@ pub struct MetricsSummary {
 pub const METRIC_NAMES: [&str; 9] = ["rms_e", "max_e", "iae", "peak_tau_m", "tv_tau_m", "rms_track", "max_sigma", "tv_th_d", "window"];
 
 impl MetricsSummary {
-    /// The metrics in the order of [`METRIC_NAMES`].
+    /// The metrics in the order of [`METRIC_NAMES`]. The destructuring names every field, so a
+    /// metric added to the struct does not build until it is named here too.
     pub fn values(&self) -> [f64; 9] {
-        [self.rms_e, self.max_e, self.iae, self.peak_tau_m, self.tv_tau_m, self.rms_track, self.max_sigma, self.tv_th_d, self.window]
+        let MetricsSummary { rms_e, max_e, iae, peak_tau_m, tv_tau_m, rms_track, max_sigma, tv_th_d, window } = *self;
+        [rms_e, max_e, iae, peak_tau_m, tv_tau_m, rms_track, max_sigma, tv_th_d, window]
     }
 }
 
