@@ -71,7 +71,7 @@ def main() -> None:
             check.state(k + 1, x)
         metrics.summary()
 
-    disturbances = _core.Disturbances(s.to_core())
+    disturbances = _core.Disturbances(s.to_toml_dict())
 
     def disturbance():
         for k in range(n):

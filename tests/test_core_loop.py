@@ -235,5 +235,5 @@ def test_signals_refuse_bad_terms_by_name():
     with pytest.raises(ValueError, match=r"reference\.q_d\[0\]\.duration = 0"):
         _core.Signal(bad, "reference.q_d")
     ramp = {**paper, "disturbance": {**paper["disturbance"], "tau_f": [{**quintic, "kind": "ramp"}]}}
-    with pytest.raises(ValueError, match=r"disturbance\.tau_f\[0\]\.kind = \"ramp\""):
+    with pytest.raises(ValueError, match=r"disturbance\.tau_f\[0\]\.kind = 'ramp'"):
         _core.Disturbances(ramp)

@@ -34,7 +34,7 @@ class ScipyPlant:
         p = scenario.to_core()["plant"]  # the physical plant
         self.m, self.mgl, self.k, self.d, self.b = p["M"], p["mgl"], p["K"], p["D"], p["B"]
         self.ts = scenario.get("sim.Ts")
-        self.disturbances = _core.Disturbances(scenario.to_core())
+        self.disturbances = _core.Disturbances(scenario.to_toml_dict())
 
     def reset(self, x0):
         self.x = np.array(x0, dtype=float)
