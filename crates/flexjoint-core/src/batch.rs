@@ -122,7 +122,7 @@ pub fn run_batch_threads(
 }
 
 /// The most runs one kernel steps side by side (eight, in an AVX-512 register).
-pub const MAX_WIDTH: usize = 8;
+pub const MAX_WIDTH: usize = 16;
 
 /// The vector instructions the kernels use, chosen at run time: AVX-512F (eight runs in a
 /// register), AVX2 (four), or none (four runs as plain arrays). Every choice computes the
@@ -151,8 +151,9 @@ impl Isa {
     /// Runs side by side in one kernel.
     fn width(self) -> usize {
         match self {
-            Isa::Avx512 => 8,
-            Isa::Avx2 | Isa::Portable => 4,
+            Isa::Avx512 => 16,
+            Isa::Avx2 => 8,
+            Isa::Portable => 4,
         }
     }
 
@@ -263,8 +264,8 @@ macro_rules! run_lanes_with {
         }
     };
 }
-run_lanes_with!(run_lanes_avx512, "avx512f", crate::lane::x86::F64x8);
-run_lanes_with!(run_lanes_avx2, "avx2", crate::lane::x86::F64x4);
+run_lanes_with!(run_lanes_avx512, "avx512f", crate::lane::Pair<crate::lane::x86::F64x8>);
+run_lanes_with!(run_lanes_avx2, "avx2", crate::lane::Pair<crate::lane::x86::F64x4>);
 
 /// Runs up to `L::WIDTH` runs of one composition side by side; the lanes beyond them repeat
 /// the first run and are not live. None if the batch was cancelled.

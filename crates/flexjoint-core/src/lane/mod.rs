@@ -16,11 +16,13 @@
 //! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
 //! run time.
 
+pub mod pair;
 pub mod sine;
 pub mod tanh;
 #[cfg(target_arch = "x86_64")]
 pub mod x86;
 
+pub use pair::Pair;
 pub use sine::{cos, sin};
 pub use tanh::tanh;
 

@@ -360,3 +360,61 @@ impl Lane for F64x4 {
         mask.bits() >> i & 1 == 1
     }
 }
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::lane::{sin, tanh, Pair};
+
+    /// Arguments with every kind of value a loop meets: ordinary, huge, tiny, signed zeros,
+    /// infinities and NaN.
+    const VALUES: [f64; 16] = [1.5, -2.25, 1e-300, -0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 7.0, -1e300, 3.0e5, 0.785, -1.57, 2.0, 1e-8, 123.456];
+
+    /// Every operation of `L`, lane by lane, against the scalar one, bit for bit.
+    fn lanes_are_scalar<L: Lane>() {
+        for shift in 0..VALUES.len() {
+            let a_of = |i: usize| VALUES[(i + shift) % VALUES.len()];
+            let b_of = |i: usize| VALUES[(3 * i + shift + 5) % VALUES.len()];
+            let (a, b) = (L::from_fn(a_of), L::from_fn(b_of));
+            for i in 0..L::WIDTH {
+                let (x, y) = (a_of(i), b_of(i));
+                let same = |got: L, want: f64, what: &str| assert_eq!(got.lane(i).to_bits(), want.to_bits(), "{what} of {x}, {y}");
+                same(a + b, x + y, "+");
+                same(a - b, x - y, "-");
+                same(a * b, x * y, "*");
+                same(a / b, x / y, "/");
+                same(-a, -x, "neg");
+                same(a.abs(), Lane::abs(x), "abs");
+                same(a.sqrt(), Lane::sqrt(x), "sqrt");
+                same(a.copysign(b), Lane::copysign(x, y), "copysign");
+                same(L::select(a.lt(b), a, b), if x < y { x } else { y }, "select lt");
+                same(L::select(a.le(b), a, b), if x <= y { x } else { y }, "select le");
+                same(L::select(a.gt(b), a, b), if x > y { x } else { y }, "select gt");
+                same(L::select(a.ge(b), a, b), if x >= y { x } else { y }, "select ge");
+                same(L::select(a.eq(b), a, b), if x == y { x } else { y }, "select eq");
+                same(sin(a), sin(x), "sin");
+                same(tanh(a), tanh(x), "tanh");
+                assert_eq!(L::mask_lane(!a.lt(b), i), !(x < y));
+                assert_eq!(L::mask_lane(a.lt(b) | a.gt(b), i), x < y || x > y);
+                assert_eq!(L::mask_lane(a.lt(b) & a.le(b), i), x < y);
+            }
+            assert_eq!(L::any(a.lt(b)), (0..L::WIDTH).any(|i| a_of(i) < b_of(i)));
+            assert_eq!(L::all(a.lt(b)), (0..L::WIDTH).all(|i| a_of(i) < b_of(i)));
+        }
+        assert!(L::all(L::mask_splat(true)) && !L::any(L::mask_splat(false)));
+    }
+
+    #[test]
+    fn every_lane_of_the_vector_types_is_the_scalar_operation() {
+        lanes_are_scalar::<crate::lane::Wide<4>>();
+        lanes_are_scalar::<Pair<crate::lane::Wide<4>>>();
+        if std::is_x86_feature_detected!("avx2") {
+            lanes_are_scalar::<F64x4>();
+            lanes_are_scalar::<Pair<F64x4>>();
+        }
+        if std::is_x86_feature_detected!("avx512f") {
+            lanes_are_scalar::<F64x8>();
+            lanes_are_scalar::<Pair<F64x8>>();
+        }
+    }
+}
