@@ -114,9 +114,10 @@ class DivergenceCheck:
 
 @final
 class Signal:
-    """A scenario signal (``flexjoint_core::Signal``) from its terms as ``Scenario.to_core`` gives them."""
+    """The signal ``field`` of a scenario (``flexjoint_core::Signal``), read through the schema
+    from the scenario's tables (``Scenario.to_toml_dict()``)."""
 
-    def __new__(cls, terms: Sequence[dict[str, Any]], field: str) -> Signal: ...
+    def __new__(cls, scenario: dict[str, Any], field: str) -> Signal: ...
     def value(self, t: float) -> float:
         """The value at ``t`` [s]."""
     def derivative(self, t: float) -> float:
@@ -128,6 +129,7 @@ class Signal:
 class Disturbances:
     """A scenario's tau_f and tau_ext, evaluated as the core's loop evaluates them."""
 
-    def __new__(cls, scenario: dict[str, Any]) -> Disturbances: ...
+    def __new__(cls, scenario: dict[str, Any]) -> Disturbances:
+        """From the scenario's tables (``Scenario.to_toml_dict()``)."""
     def at(self, t: float) -> tuple[float, float]:
         """(tau_f(t), tau_ext(t)) [N m]."""

@@ -282,9 +282,8 @@ fn run_lanes<L: Lane>(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>
         max_abs: L::from_fn(|i| lane(i).sim.max_abs),
     };
     let mut data = Data::start(core::array::from_fn(|c| L::from_fn(|i| lane(i).sim.x0[c])));
-    // The lanes beyond the runs are dead from the start: every comparison with a NaN bound
-    // is false, and they never count.
-    data.live = L::from_fn(|i| if i < runs.len() { 0.0 } else { f64::NAN }).eq(L::splat(0.0));
+    // The lanes beyond the runs (copies of the first) are dead from the start: never recorded.
+    data.live = L::mask_from_fn(|i| i < runs.len());
     let metrics = Metrics::lanes(L::from_fn(|i| lane(i).window_start), first.sim.ts);
     let mut run = Lanes { model: &model, data, metrics, stops: [None; MAX_WIDTH], steps: first.sim.steps, control };
     let friction = || Friction::<L>::stack(|i| lane(i).friction.as_ref().expect("one composition"));

@@ -4,6 +4,11 @@
 //! Each period k (t_k = k Ts): measure x(t_k), compute the control, hand the sample to the
 //! recorder, integrate to t_{k+1}, check the state. A non-finite or exploding signal stops the
 //! run and is reported as a [`Divergence`].
+//!
+//! The loop ([`advance`]) is written once, over the number type of a lane ([`Lane`]): one run
+//! (`f64`; [`run`], [`run_with`] and [`advance_with`] are this case) or runs side by side (the
+//! batch), each lane stopping on its own (`Data::live`). Its immutable half is a [`Model`], its
+//! mutable half a [`Data`].
 
 use crate::control::{ControlOutput, Controller, ControllerModel, ControllerState};
 pub use crate::disturbance::Disturbances;

@@ -101,6 +101,11 @@ pub trait Lane:
     fn mask_splat(value: bool) -> Self::Mask;
     /// Lane i of `mask`.
     fn mask_lane(mask: Self::Mask, i: usize) -> bool;
+    /// The mask whose lane i is `f(i)`.
+    #[inline(always)]
+    fn mask_from_fn(mut f: impl FnMut(usize) -> bool) -> Self::Mask {
+        Self::from_fn(|i| if f(i) { 1.0 } else { 0.0 }).eq(Self::splat(1.0))
+    }
 }
 
 impl Lane for f64 {
