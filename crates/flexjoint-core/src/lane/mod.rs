@@ -1,9 +1,9 @@
-//! The number type of one lane of the closed loop: `f64` for a single run, [`Wide<N>`] for N
-//! runs of a batch side by side.
+//! The number type of one lane of the closed loop: `f64` for a single run, a vector of runs
+//! side by side for a batch ([`Wide<N>`], `x86::F64x8`, `x86::F64x4`, [`Pair`] of them).
 //!
 //! Every block, the plant, the integrator and the metrics are written once over [`Lane`]. Only
 //! operations that IEEE 754 rounds exactly (+, -, *, /, sqrt, comparisons, selections) are in
-//! the trait, and no fused multiply-add: one lane of a [`Wide`] computes exactly what `f64`
+//! the trait, and no fused multiply-add: each lane of a vector computes exactly what `f64`
 //! computes, so a batch row equals its single run by construction. Transcendental functions
 //! are our own polynomials over these operations (`sin`, `cos`, `tanh`), the same arithmetic
 //! at every width and with and without `std`.
@@ -12,9 +12,10 @@
 //! transcendental functions are not the scalar ones; `pulp` dispatches at run time but through
 //! closures over its own `Simd` trait, which every block would have to be written against;
 //! simba's traits are large and evaluate transcendental functions lane by lane with the
-//! platform's `sin`. [`Wide`] is a plain array that LLVM turns into vector instructions; the
-//! batch engine compiles its kernel a second time with AVX2/AVX-512 enabled and picks one at
-//! run time.
+//! platform's `sin`. [`Wide`] is a plain array, portable but left to LLVM's vectoriser, which
+//! keeps it scalar in the loop (docs/performance.md); the batch's kernels use `x86`'s register
+//! types, one intrinsic per operation, compiled with AVX2/AVX-512 enabled and chosen at run
+//! time.
 
 pub mod pair;
 pub mod sine;
