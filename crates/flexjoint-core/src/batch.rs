@@ -6,8 +6,9 @@
 //!
 //! Runs are taken in blocks of [`LANES`] consecutive runs; within a block, runs of one
 //! composition (the same blocks and kinds of terms, the same time grid; any parameter values)
-//! step [`WIDTH`] side by side through the one closed loop of [`crate::sim::advance`], on
-//! [`Wide`] lanes. Each lane computes exactly what the single run computes, since the loop is
+//! step side by side through the one closed loop of [`crate::sim::advance`], as the lanes of
+//! vector registers (16 runs with AVX-512F, 8 with AVX2, 4 as plain arrays elsewhere; at most
+//! [`MAX_WIDTH`]). Each lane computes exactly what the single run computes, since the loop is
 //! the same code and a lane's operations are the scalar ones, so a row equals the single run's
 //! metrics bit for bit by construction, whatever the block and the number of threads. A run
 //! that diverges stops being recorded (its lane is masked) while the others go on.
@@ -34,7 +35,7 @@ pub use params::{overridden, Overrides, Param};
 mod params;
 
 /// Runs handed to one thread at a time (a block, fixed by run index, so the rows do not depend
-/// on the threads); within a block, runs of one composition step [`WIDTH`] at a time.
+/// on the threads); within a block, runs of one composition step side by side ([`MAX_WIDTH`] at most).
 pub const LANES: usize = 64;
 
 /// How often (in control periods) a block looks at the cancel flag.
