@@ -7,6 +7,7 @@
 use flexjoint_core::disturbance::SharedSines;
 use flexjoint_core::error::{finite, positive};
 use flexjoint_core::sim::{Divergence, Recorder, Sample, TrajectoryLog};
+use flexjoint_core::sim::SIGNAL_NAMES;
 use flexjoint_core::{ControlOutput, Metrics, MetricsSummary, Signal, State};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
@@ -38,11 +39,6 @@ pub fn divergence_dict<'py>(py: Python<'py>, d: &Divergence) -> PyResult<Bound<'
     div.set_item("signal", d.signal)?;
     div.set_item("value", d.value)?;
     Ok(div)
-}
-
-/// Column `name` of the log's names, as a `&'static str` for [`Divergence::signal`].
-fn log_name(name: &str) -> &'static str {
-    TrajectoryLog::NAMES.iter().find(|n| **n == name).expect("a column of TrajectoryLog::NAMES")
 }
 
 /// The controller signals the log keeps, in the order of [`TrajectoryLog::NAMES`] after t and
@@ -155,7 +151,7 @@ impl DivergenceCheck {
             return Ok(None);
         }
         let t = k as f64 * self.ts;
-        divergence_dict(py, &Divergence { t, signal: log_name("tau_m"), value: tau_m }).map(Some)
+        divergence_dict(py, &Divergence { t, signal: SIGNAL_NAMES[4], value: tau_m }).map(Some)
     }
 
     /// None if the state `x` = (q, dq, th, dth) after `periods` periods is fine, else the
@@ -163,8 +159,7 @@ impl DivergenceCheck {
     fn state<'py>(&self, py: Python<'py>, periods: usize, x: State) -> PyResult<Option<Bound<'py, PyDict>>> {
         let Some(i) = x.iter().position(|v| !(v.abs() <= self.max_abs)) else { return Ok(None) };
         let t = periods as f64 * self.ts;
-        // The state's names are the log's columns after t.
-        divergence_dict(py, &Divergence { t, signal: TrajectoryLog::NAMES[1 + i], value: x[i] }).map(Some)
+        divergence_dict(py, &Divergence { t, signal: SIGNAL_NAMES[i], value: x[i] }).map(Some)
     }
 }
 
