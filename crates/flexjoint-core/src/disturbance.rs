@@ -4,7 +4,9 @@
 //! The loop needs both disturbances at every RK4 stage time, and the sine is most of their
 //! cost. Terms of either signal that share a sine argument omega (t - t0) + phase (the paper's
 //! tau_f = 100 sin 5t and tau_ext = 10 sin 5t do) share one evaluation of it, which each
-//! signal then scales by its own amplitude.
+//! signal then scales by its own amplitude. Across the lanes of a batch the same holds: where
+//! every lane has the same argument (a batch that varies amplitudes, gains or the plant, not the
+//! frequency), the sine is computed once, as one number, for all of them.
 
 use crate::lane::{sin, Lane};
 use crate::signal::{Signal, Term, TermKind, MAX_TERMS};
@@ -43,6 +45,10 @@ struct Carrier<L> {
     phase: L,
     amplitude: [L; 2],
     present: [bool; 2],
+    /// (omega, t0, phase) when every lane has these bits (always, for one lane): the sine is
+    /// then one scalar sine, spread over the lanes. The same bits as the lane sine, which is the
+    /// scalar sine lane by lane (lane/sine.rs), at a fraction of its cost.
+    common: Option<[f64; 3]>,
 }
 
 /// Which evaluation a [`SharedSines`] needs, decided once: the common cases carry no loops.
@@ -84,7 +90,7 @@ pub struct SinesShape {
 impl SharedSines {
     pub fn new(d: &Disturbances) -> Self {
         let mut out = SharedSines {
-            carriers: [Carrier { omega: 0.0, t0: 0.0, phase: 0.0, amplitude: [0.0; 2], present: [false; 2] }; MAX_SINES],
+            carriers: [Carrier { omega: 0.0, t0: 0.0, phase: 0.0, amplitude: [0.0; 2], present: [false; 2], common: None }; MAX_SINES],
             n_carriers: 0,
             levels: [[Term::ZERO; MAX_TERMS]; 2],
             n_levels: [0; 2],
@@ -119,7 +125,8 @@ impl SharedSines {
         let key = argument_bits(omega, t0, phase);
         let known = self.carriers[..self.n_carriers].iter().position(|c| argument_bits(c.omega, c.t0, c.phase) == key);
         known.unwrap_or_else(|| {
-            self.carriers[self.n_carriers] = Carrier { omega, t0, phase, amplitude: [0.0; 2], present: [false; 2] };
+            let common = Some([omega, t0, phase]);
+            self.carriers[self.n_carriers] = Carrier { omega, t0, phase, amplitude: [0.0; 2], present: [false; 2], common };
             self.n_carriers += 1;
             self.n_carriers - 1
         })
@@ -144,16 +151,19 @@ impl<L: Lane> SharedSines<L> {
     /// The disturbances of `lane(0)`, `lane(1)`, ... side by side (all of one [`SinesShape`]).
     pub fn stack<'a>(lane: impl Fn(usize) -> &'a SharedSines + Copy) -> Self {
         let first = lane(0);
-        let zero = Carrier { omega: L::splat(0.0), t0: L::splat(0.0), phase: L::splat(0.0), amplitude: [L::splat(0.0); 2], present: [false; 2] };
+        let zero = Carrier { omega: L::splat(0.0), t0: L::splat(0.0), phase: L::splat(0.0), amplitude: [L::splat(0.0); 2], present: [false; 2], common: None };
         let mut carriers = [zero; MAX_SINES];
         for (j, c) in carriers[..first.n_carriers].iter_mut().enumerate() {
             let of = move |i: usize| &lane(i).carriers[j];
+            let first_argument = argument_bits(of(0).omega, of(0).t0, of(0).phase);
+            let shared = (1..L::WIDTH).all(|i| argument_bits(of(i).omega, of(i).t0, of(i).phase) == first_argument);
             *c = Carrier {
                 omega: L::from_fn(|i| of(i).omega),
                 t0: L::from_fn(|i| of(i).t0),
                 phase: L::from_fn(|i| of(i).phase),
                 amplitude: [L::from_fn(|i| of(i).amplitude[0]), L::from_fn(|i| of(i).amplitude[1])],
                 present: first.carriers[j].present,
+                common: if shared { first.carriers[j].common } else { None },
             };
         }
         let mut levels = [[Term::stack(|_| &Term::ZERO); MAX_TERMS]; 2];
@@ -175,8 +185,8 @@ impl<L: Lane> SharedSines<L> {
     pub fn at(&self, t: f64) -> [L; 2] {
         match self.form {
             Form::Quiet => [L::splat(-0.0); 2],
-            Form::OneSine => one_sine(&self.carriers[0], L::splat(t)),
-            Form::General => self.general(L::splat(t)),
+            Form::OneSine => one_sine(&self.carriers[0], t),
+            Form::General => self.general(t),
         }
     }
 
@@ -184,10 +194,10 @@ impl<L: Lane> SharedSines<L> {
     /// stay out of the simulation loop, which is compiled once for all forms and would otherwise
     /// pay for them in the simpler forms (docs/performance.md, "Measured design decisions").
     #[inline(never)]
-    fn general(&self, t: L) -> [L; 2] {
-        let mut out = self.levels_at(t);
+    fn general(&self, t: f64) -> [L; 2] {
+        let mut out = self.levels_at(L::splat(t));
         for c in &self.carriers[..self.n_carriers] {
-            let started = t.ge(c.t0);
+            let started = L::splat(t).ge(c.t0);
             let s = if L::any(started) { L::select(started, c.sine(t), L::splat(0.0)) } else { L::splat(0.0) };
             c.add_to(&mut out, s, started);
         }
@@ -211,8 +221,8 @@ impl<L: Lane> SharedSines<L> {
 /// T-eq. 19 for one carrier present in both signals and no levels: -0.0 + y is y, and before
 /// t0 each term adds 0.0.
 #[inline(always)]
-fn one_sine<L: Lane>(c: &Carrier<L>, t: L) -> [L; 2] {
-    let started = t.ge(c.t0);
+fn one_sine<L: Lane>(c: &Carrier<L>, t: f64) -> [L; 2] {
+    let started = L::splat(t).ge(c.t0);
     let zero = L::splat(0.0);
     if L::any(started) {
         let s = c.sine(t);
@@ -228,9 +238,13 @@ fn argument_bits(omega: f64, t0: f64, phase: f64) -> [u64; 3] {
 }
 
 impl<L: Lane> Carrier<L> {
+    /// sin(omega (t - t0) + phase) at the loop's time `t`, the same in every lane.
     #[inline(always)]
-    fn sine(&self, t: L) -> L {
-        sin(self.omega * (t - self.t0) + self.phase)
+    fn sine(&self, t: f64) -> L {
+        match self.common {
+            Some([omega, t0, phase]) => L::splat(sin(omega * (t - t0) + phase)),
+            None => sin(self.omega * (L::splat(t) - self.t0) + self.phase),
+        }
     }
 
     /// Adds this carrier's terms, with `s` its sine: amplitude times s from t0 on (`started`),
