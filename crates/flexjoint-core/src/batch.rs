@@ -281,6 +281,7 @@ fn run_lanes<L: Lane>(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>
         ts: first.sim.ts,
         substeps: first.sim.substeps,
         max_abs: L::from_fn(|i| lane(i).sim.max_abs),
+        joined: false,
     };
     let mut data = Data::start(core::array::from_fn(|c| L::from_fn(|i| lane(i).sim.x0[c])));
     // The lanes beyond the runs (copies of the first) are dead from the start: never recorded.

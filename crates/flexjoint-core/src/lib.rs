@@ -12,6 +12,7 @@
 
 #[cfg(feature = "std")]
 pub mod batch;
+pub mod chain;
 pub mod control;
 pub mod disturbance;
 pub mod error;

@@ -113,6 +113,13 @@ impl Prefix {
     }
 }
 
+/// A plant as the loop integrates it: the state derivative for a motor torque and the two
+/// disturbances, lane by lane (the one-link plant of eq. 1, [`PlantRates`], or a chain of
+/// joints side by side, `chain::plant::ChainPlant`).
+pub trait Dynamics<L: Lane>: Copy {
+    fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L>;
+}
+
 /// Eq. 1 solved for the accelerations, with 1/M and 1/B computed once: the divisions of every
 /// RK4 stage become multiplications (a division costs several multiplications' time, and four
 /// of them lie on each step's chain).
@@ -125,10 +132,10 @@ pub struct PlantRates<L = f64> {
     pub inv_b: L,
 }
 
-impl<L: Lane> PlantRates<L> {
+impl<L: Lane> Dynamics<L> for PlantRates<L> {
     /// x' = (q', (tau + tau_ext - g(q))/M, th', (tau_m + tau_f - tau)/B) (eq. 1).
     #[inline(always)]
-    pub fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
+    fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
         let p = &self.params;
         let tau = p.joint_torque(x);
         [x[1], (tau + tau_ext - p.gravity(x[0])) * self.inv_m, x[3], (tau_m + tau_f - tau) * self.inv_b]

@@ -17,6 +17,7 @@ use crate::plant::PlantParams;
 use crate::signal::{Signal, Term, TermKind};
 
 mod read;
+pub mod robot;
 mod spec;
 
 pub use read::{read, Node, Tree, Value};

@@ -18,7 +18,7 @@ use crate::sensor::{Ideal, Sense};
 use crate::error::{positive, ConfigError};
 use crate::integrate::{rk4_step_inputs, stage_times, RightHandSide};
 use crate::lane::Lane;
-use crate::plant::{PlantParams, PlantRates, State, States};
+use crate::plant::{Dynamics, PlantParams, PlantRates, State, States};
 #[cfg(feature = "std")]
 pub use crate::trajectory::TrajectoryLog;
 
@@ -181,6 +181,7 @@ pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
         ts: config.ts,
         substeps: config.substeps,
         max_abs: config.max_abs,
+        joined: false,
     };
     let mut data = Data { x: progress.x, controller: controller.states(), periods: progress.periods, live: true };
     let mut divergence = None;
@@ -192,11 +193,11 @@ pub fn advance_with<S: Sense, F: MotorFriction, R: Recorder>(
 /// Names of the signals a divergence can name: the state, then the torque.
 pub const SIGNAL_NAMES: [&str; 5] = ["q", "dq", "th", "dth", "tau_m"];
 
-/// The immutable half of a closed loop (of one run, or of runs side by side): plant,
-/// controller blocks, disturbances, time grid and bounds.
+/// The immutable half of a closed loop (of one run, of runs side by side, or of the joints of
+/// one chain side by side): plant, controller blocks, disturbances, time grid and bounds.
 #[derive(Debug, Clone, Copy)]
-pub struct Model<L: Lane = f64> {
-    pub plant: PlantRates<L>,
+pub struct Model<L: Lane = f64, P = PlantRates<L>> {
+    pub plant: P,
     pub controller: ControllerModel<L>,
     pub disturbances: SharedSines<L>,
     /// Control period Ts [s].
@@ -205,6 +206,9 @@ pub struct Model<L: Lane = f64> {
     pub substeps: usize,
     /// A state or torque beyond this magnitude counts as divergence.
     pub max_abs: L,
+    /// Whether the lanes are one system (the joints of a chain): the first lane out of bounds
+    /// stops them all. Otherwise each lane stops on its own (runs side by side).
+    pub joined: bool,
 }
 
 /// The mutable half of a closed loop: the plant state, the controller's block states, the
@@ -235,8 +239,8 @@ impl<L: Lane> Data<L> {
 /// controller, sensor and recorder keep their state between the calls.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn advance<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>>(
-    model: &Model<L>,
+pub fn advance<L: Lane, P: Dynamics<L>, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>>(
+    model: &Model<L, P>,
     data: &mut Data<L>,
     sensor: &mut S,
     friction: &F,
@@ -247,17 +251,17 @@ pub fn advance<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>>(
     // The common grid, one RK4 step per period, compiled as a loop of its own without the
     // substep loop (docs/performance.md).
     if model.substeps == 1 {
-        periods::<L, S, F, R, true>(model, data, sensor, friction, recorder, until, stopped)
+        periods::<L, P, S, F, R, true>(model, data, sensor, friction, recorder, until, stopped)
     } else {
-        periods::<L, S, F, R, false>(model, data, sensor, friction, recorder, until, stopped)
+        periods::<L, P, S, F, R, false>(model, data, sensor, friction, recorder, until, stopped)
     }
 }
 
 /// The loop of [`advance`]; `ONE_SUBSTEP` when `model.substeps == 1`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_SUBSTEP: bool>(
-    model: &Model<L>,
+fn periods<L: Lane, P: Dynamics<L>, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_SUBSTEP: bool>(
+    model: &Model<L, P>,
     data: &mut Data<L>,
     sensor: &mut S,
     friction: &F,
@@ -274,7 +278,7 @@ fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_
         let out = model.controller.step(&mut data.controller, t, &sensor.measure(&x));
         let bad_torque = !out.tau_m.abs().le(model.max_abs) & data.live;
         if L::any(bad_torque) {
-            data.live = data.live & !bad_torque;
+            data.live = still_live(model, data.live, bad_torque);
             stop_lanes(bad_torque, k, t, &[out.tau_m], 4, model.max_abs, stopped);
             if !L::any(data.live) {
                 break;
@@ -294,7 +298,7 @@ fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_
         let inside = x.iter().fold(L::mask_splat(true), |all, v| all & v.abs().le(model.max_abs));
         let bad_state = !inside & data.live;
         if L::any(bad_state) {
-            data.live = data.live & !bad_state;
+            data.live = still_live(model, data.live, bad_state);
             stop_lanes(bad_state, k, k as f64 * model.ts, &x, 0, model.max_abs, stopped);
             if !L::any(data.live) {
                 break;
@@ -305,16 +309,27 @@ fn periods<L: Lane, S: Sense<L>, F: MotorFriction<L>, R: Recorder<L>, const ONE_
     data.periods = k;
 }
 
+/// The lanes live after `bad` left their bounds: all but those, or none where the lanes are
+/// one system.
+#[inline(always)]
+fn still_live<L: Lane, P>(model: &Model<L, P>, live: L::Mask, bad: L::Mask) -> L::Mask {
+    if model.joined {
+        L::mask_splat(false)
+    } else {
+        live & !bad
+    }
+}
+
 /// One RK4 substep of the plant (eq. 1) with the torque held: the disturbances at the stage
 /// times (computed once per time), motor friction added to tau_f.
-struct Substep<'a, L: Lane, F> {
-    model: &'a Model<L>,
+struct Substep<'a, L: Lane, P, F> {
+    model: &'a Model<L, P>,
     friction: &'a F,
     tau_m: L,
     times: [f64; 3],
 }
 
-impl<L: Lane, F: MotorFriction<L>> RightHandSide<L, 4> for Substep<'_, L, F> {
+impl<L: Lane, P: Dynamics<L>, F: MotorFriction<L>> RightHandSide<L, 4> for Substep<'_, L, P, F> {
     /// (tau_f, tau_ext).
     type Input = [L; 2];
     #[inline(always)]
@@ -365,6 +380,7 @@ mod tests {
             ts: sim.ts,
             substeps: 1,
             max_abs: sim.max_abs,
+            joined: false,
         };
         (model, sim)
     }
@@ -377,9 +393,9 @@ mod tests {
             let mut data = Data::start(sim.x0);
             let mut never = |_: usize, _: usize, _: Divergence| panic!("the paper run does not diverge");
             if one {
-                periods::<f64, _, _, _, true>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
+                periods::<f64, _, _, _, _, true>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
             } else {
-                periods::<f64, _, _, _, false>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
+                periods::<f64, _, _, _, _, false>(&model, &mut data, &mut Ideal, &NoFriction, &mut log, sim.steps, &mut never);
             }
             (data.x, data.periods, log)
         };

@@ -5,6 +5,7 @@
 mod common;
 
 use flexjoint_core::integrate::rk4_step;
+use flexjoint_core::plant::Dynamics;
 use flexjoint_core::{
     ControlOutput, Controller, ControllerConfig, FaultPolicy, FaultStatus, GuardParams, GuardedController, PlantParams, State,
 };

@@ -1,0 +1,184 @@
+//! The chain's rigid-body algorithms against each other and against analytic results; against
+//! Pinocchio in tests/test_chain_dynamics.py.
+
+use flexjoint_core::chain::aba::aba;
+use flexjoint_core::chain::crba::crba;
+use flexjoint_core::chain::plant::{ChainPlant, Transmission};
+use flexjoint_core::chain::rnea::{bias, gravity, rnea};
+use flexjoint_core::chain::{Chain, JointSpec, MAX_JOINTS};
+use flexjoint_core::integrate::{rk4_step_inputs, RightHandSide};
+use flexjoint_core::lane::Wide;
+use flexjoint_core::plant::{Dynamics, PlantParams};
+use rand_core::{RngCore, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+struct Draw(Xoshiro256PlusPlus);
+
+impl Draw {
+    fn new(seed: u64) -> Self {
+        Draw(Xoshiro256PlusPlus::seed_from_u64(seed))
+    }
+    /// Uniform in [lo, hi).
+    fn in_range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.0.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn three(&mut self, lo: f64, hi: f64) -> [f64; 3] {
+        [self.in_range(lo, hi), self.in_range(lo, hi), self.in_range(lo, hi)]
+    }
+    /// A random joint: any axis and origin, a positive-definite inertia (diagonally dominant).
+    fn joint(&mut self) -> JointSpec {
+        let off = self.three(-0.05, 0.05);
+        let diag = self.three(0.2, 1.0);
+        JointSpec {
+            origin_xyz: self.three(-0.5, 0.5),
+            origin_rpy: self.three(-3.0, 3.0),
+            axis: self.three(-1.0, 1.0),
+            mass: self.in_range(0.1, 10.0),
+            com: self.three(-0.3, 0.3),
+            inertia: [diag[0], diag[1], diag[2], off[0], off[1], off[2]],
+        }
+    }
+    fn chain(&mut self, n: usize) -> Chain {
+        let joints: Vec<JointSpec> = (0..n).map(|_| self.joint()).collect();
+        Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap()
+    }
+    fn joints(&mut self, n: usize, scale: f64) -> [f64; MAX_JOINTS] {
+        let mut out = [0.0; MAX_JOINTS];
+        for x in out.iter_mut().take(n) {
+            *x = self.in_range(-scale, scale);
+        }
+        out
+    }
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// max |a - b| / max |b|.
+fn relative(a: &[f64], b: &[f64]) -> f64 {
+    let diff: Vec<f64> = a.iter().zip(b).map(|(x, y)| x - y).collect();
+    max_abs(&diff) / max_abs(b).max(1e-300)
+}
+
+fn times(m: &[[f64; MAX_JOINTS]; MAX_JOINTS], v: &[f64; MAX_JOINTS]) -> [f64; MAX_JOINTS] {
+    core::array::from_fn(|i| (0..MAX_JOINTS).map(|j| m[i][j] * v[j]).sum())
+}
+
+#[test]
+fn the_three_algorithms_agree_on_random_chains() {
+    let mut draw = Draw::new(7);
+    for n in 1..=MAX_JOINTS {
+        for _ in 0..20 {
+            let chain = draw.chain(n);
+            let (q, dq, ddq) = (draw.joints(n, 3.0), draw.joints(n, 2.0), draw.joints(n, 5.0));
+            let m = crba(&chain, &q);
+            let tau = rnea(&chain, &q, &dq, &ddq);
+            // RNEA = M ddq + bias, with M from CRBA.
+            let mut assembled = times(&m, &ddq);
+            for (a, b) in assembled.iter_mut().zip(bias(&chain, &q, &dq)) {
+                *a += b;
+            }
+            assert!(relative(&assembled, &tau) < 1e-12, "n = {n}: {}", relative(&assembled, &tau));
+            // ABA inverts RNEA.
+            let back = aba(&chain, &q, &dq, &tau);
+            assert!(relative(&back[..n], &ddq[..n]) < 1e-10, "n = {n}: {}", relative(&back, &ddq));
+            // M is symmetric, positive on the diagonal, zero past n.
+            for i in 0..MAX_JOINTS {
+                for j in 0..MAX_JOINTS {
+                    assert_eq!(m[i][j], m[j][i]);
+                    if i >= n || j >= n {
+                        assert_eq!(m[i][j], 0.0);
+                    }
+                }
+                assert!(i >= n || m[i][i] > 0.0);
+            }
+        }
+    }
+}
+
+/// A pendulum hanging along +x under gravity along +x, turning about z: M = izz + m l^2 and
+/// g(q) = m g l sin q, the one-link plant of eq. 1.
+fn pendulum(mass: f64, l: f64, izz: f64) -> Chain {
+    let joint = JointSpec {
+        origin_xyz: [0.0; 3],
+        origin_rpy: [0.0; 3],
+        axis: [0.0, 0.0, 1.0],
+        mass,
+        com: [l, 0.0, 0.0],
+        inertia: [0.3, 0.4, izz, 0.0, 0.0, 0.0],
+    };
+    Chain::new(&[joint], [9.81, 0.0, 0.0]).unwrap()
+}
+
+#[test]
+fn one_joint_is_the_one_link_plant_of_eq_1() {
+    let (mass, l, izz) = (4.2, 0.9, 0.0012);
+    let chain = pendulum(mass, l, izz);
+    let table2 = PlantParams { m: izz + mass * l * l, mgl: mass * 9.81 * l, ..PlantParams::PAPER };
+    let t = Transmission { k: table2.k, d: table2.d, b: table2.b };
+    let plant = ChainPlant::<f64>::new(chain, &[t]).unwrap();
+    let mut draw = Draw::new(3);
+    for _ in 0..200 {
+        let x = draw.three(-3.0, 3.0);
+        let x = [x[0], x[1], x[2], draw.in_range(-5.0, 5.0)];
+        let (tau_m, tau_f, tau_ext) = (draw.in_range(-50.0, 50.0), draw.in_range(-100.0, 100.0), draw.in_range(-10.0, 10.0));
+        let ours = plant.derivative(&x, tau_m, tau_f, tau_ext);
+        let eq1 = table2.derivative(&x, tau_m, tau_f, tau_ext);
+        assert!(relative(&ours, &eq1) < 1e-13, "{ours:?} vs {eq1:?}");
+        assert!((gravity(&chain, &[x[0]])[0] - table2.gravity(x[0])).abs() < 1e-12 * table2.mgl);
+        assert!((crba(&chain, &[x[0]])[0][0] - table2.m).abs() < 1e-15);
+    }
+}
+
+/// The chain with no torque at all.
+struct Free(ChainPlant<Wide<8>>);
+
+impl RightHandSide<Wide<8>, 4> for Free {
+    type Input = ();
+    fn input(&self, _: usize) {}
+    fn rates(&self, _: &(), x: &[Wide<8>; 4]) -> [Wide<8>; 4] {
+        let zero = Wide([0.0; 8]);
+        self.0.derivative(x, zero, zero, zero)
+    }
+}
+
+#[test]
+fn an_undamped_chain_without_torque_keeps_its_energy() {
+    let mut draw = Draw::new(11);
+    for n in [2, 7] {
+        let chain = draw.chain(n);
+        let transmissions: Vec<Transmission> = (0..n).map(|_| Transmission { k: draw.in_range(50.0, 200.0), d: 0.0, b: draw.in_range(0.1, 1.0) }).collect();
+        // The joints side by side as the lanes of one Wide<8>.
+        let plant = ChainPlant::<Wide<8>>::new(chain, &transmissions).unwrap();
+        let lanes = |v: [f64; MAX_JOINTS]| Wide(v);
+        let mut x = [lanes(draw.joints(n, 1.0)), lanes(draw.joints(n, 1.0)), lanes(draw.joints(n, 1.0)), lanes(draw.joints(n, 1.0))];
+        let e0 = plant.energy(&x);
+        let free = Free(plant);
+        for _ in 0..5000 {
+            x = rk4_step_inputs(&free, &x, 1e-4);
+        }
+        let drift = (plant.energy(&x) - e0).abs() / e0.abs();
+        assert!(drift < 1e-8, "n = {n}: relative energy drift {drift:e} over 0.5 s");
+    }
+}
+
+#[test]
+fn errors_name_the_joint_and_the_field() {
+    let mut draw = Draw::new(5);
+    let mut joints: Vec<JointSpec> = (0..3).map(|_| draw.joint()).collect();
+    joints[2].mass = -1.0;
+    let error = Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap_err();
+    assert_eq!(error.to_string(), "joints[2].mass = -1: allowed values are finite and > 0");
+    joints[2].mass = 1.0;
+    joints[1].axis = [0.0; 3];
+    assert!(Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap_err().to_string().starts_with("joints[1].axis = 0"));
+    joints[1].axis = [0.0, 0.0, 2.0];
+    joints[0].inertia = [1.0, 1.0, -1.0, 0.0, 0.0, 0.0];
+    assert!(Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap_err().to_string().starts_with("joints[0].inertia = -1"));
+    joints[0].inertia = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
+    let chain = Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap();
+    let bad = [Transmission { k: 1.0, d: 0.0, b: 1.0 }, Transmission { k: 1.0, d: -0.5, b: 1.0 }, Transmission { k: 1.0, d: 0.0, b: 1.0 }];
+    let error = ChainPlant::<Wide<8>>::new(chain, &bad).unwrap_err();
+    assert_eq!(error.to_string(), "joints[1].D = -0.5: allowed values are finite and >= 0");
+}
