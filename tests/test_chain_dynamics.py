@@ -71,10 +71,13 @@ def inertia_matrix(six) -> np.ndarray:
     return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
 
 
-def rel_err(ours, ref) -> float:
+def rel_err(ours, ref, scale: float = 1e-300) -> float:
+    """max |ours - ref| / max(max |ref|, scale): `scale` is the quantity's natural size, for
+    values that vanish (g at q = pi/2 is rounding noise of m g0 l, not a value to be matched
+    digit by digit)."""
     ours, ref = np.asarray(ours, dtype=float), np.asarray(ref, dtype=float)
     assert ours.shape == ref.shape, f"shape {ours.shape}, expected {ref.shape}"
-    return float(np.max(np.abs(ours - ref)) / max(float(np.max(np.abs(ref))), 1e-300))
+    return float(np.max(np.abs(ours - ref)) / max(float(np.max(np.abs(ref))), scale))
 
 
 # --------------------------------------------------------------------------------------------
@@ -171,8 +174,8 @@ def ours(robot: dict, q, dq, ddq, tau) -> dict[str, np.ndarray]:
     return _core.chain_dynamics(robot, list(map(float, q)), list(map(float, dq)), list(map(float, ddq)), list(map(float, tau)))
 
 
-def assert_close(got: dict, ref: dict, what: str, rtol: float = RTOL) -> None:
-    errors = {k: rel_err(got[k], ref[k]) for k in QUANTITIES}
+def assert_close(got: dict, ref: dict, what: str, rtol: float = RTOL, scale: float = 1e-300) -> None:
+    errors = {k: rel_err(got[k], ref[k], scale) for k in QUANTITIES}
     bad = {k: e for k, e in errors.items() if not e <= rtol}
     assert not bad, f"{what}: relative errors above {rtol:g}: {bad} (all: {errors})"
 
@@ -386,7 +389,8 @@ def test_single_link_closed_form_pinocchio(joint, q):
 @pytest.mark.parametrize("q", PENDULUM_Q)
 def test_pendulum_closed_form(q):
     dq, ddq, tau = 1.3, -0.7, 4.0
-    assert_close(ours(pendulum(), [q], [dq], [ddq], [tau]), pendulum_expected(q, dq, ddq, tau), "pendulum", rtol=1e-12)
+    expected = pendulum_expected(q, dq, ddq, tau)
+    assert_close(ours(pendulum(), [q], [dq], [ddq], [tau]), expected, "pendulum", rtol=1e-12, scale=MASS * G0 * LENGTH)
 
 
 @pytest.mark.parametrize(("joint", "q"), SINGLE_LINKS)
