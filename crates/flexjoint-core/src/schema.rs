@@ -17,6 +17,7 @@ use crate::plant::PlantParams;
 use crate::signal::{Signal, Term, TermKind};
 
 mod read;
+pub mod joints;
 pub mod robot;
 mod spec;
 

@@ -182,3 +182,66 @@ fn errors_name_the_joint_and_the_field() {
     let error = ChainPlant::<Wide<8>>::new(chain, &bad).unwrap_err();
     assert_eq!(error.to_string(), "joints[1].D = -0.5: allowed values are finite and >= 0");
 }
+
+/// The paper's proposed controller, both disturbances, q_d = 1 rad, on one joint: the run's
+/// spec for the one-link loop and for a chain of that one joint.
+fn paper_run(plant: PlantParams, steps: usize) -> flexjoint_core::run_spec::RunSpec {
+    use flexjoint_core::sim::{Disturbances, SimConfig};
+    let mut controller = flexjoint_core::ControllerConfig::paper_proposed(1e-3);
+    controller.model = plant;
+    flexjoint_core::run_spec::RunSpec {
+        plant,
+        controller,
+        sim: SimConfig { ts: 1e-3, substeps: 1, steps, x0: [0.0; 4], max_abs: 1e6 },
+        disturbances: Disturbances::paper_both(),
+        window_start: 0.5,
+        sensor: flexjoint_core::sensor::SensorParams::IDEAL,
+        friction: None,
+    }
+}
+
+#[test]
+fn a_chain_of_one_joint_runs_the_one_link_closed_loop() {
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    use flexjoint_core::chain::log::JointsLog;
+    use flexjoint_core::sim::TrajectoryLog;
+    let (mass, l, izz) = (4.2, 0.3, 0.0012);
+    let chain = pendulum(mass, l, izz);
+    let plant = PlantParams { m: crba(&chain, &[0.0])[0][0], mgl: mass * 9.81 * l, k: 100.0, d: 1.232, b: 0.55 };
+    let steps = 3000;
+    let spec = paper_run(plant, steps);
+    let mut one_link = TrajectoryLog::new(steps, 1);
+    let outcome = flexjoint_core::batch::run_one(&spec, &mut one_link).unwrap();
+    assert_eq!((outcome.steps, outcome.divergence), (steps, None));
+    let closed_loop = ChainLoop::new(chain, &[Transmission { k: plant.k, d: plant.d, b: plant.b }], &[spec]).unwrap();
+    let mut log = JointsLog::new(1, steps, 1);
+    let chain_outcome = closed_loop.run(&mut log);
+    assert_eq!((chain_outcome.steps, chain_outcome.divergence), (steps, None));
+    let names = log.names();
+    let columns = log.into_columns();
+    for (c, name) in TrajectoryLog::NAMES.iter().enumerate() {
+        let expected = if c == 0 { "t".to_string() } else { format!("{name}[0]") };
+        assert_eq!(names[c], expected);
+        let worst = one_link.column(c).iter().zip(&columns[c]).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        let scale = max_abs(one_link.column(c)).max(1.0);
+        // ABA and eq. 1 round differently; the switching ISMC amplifies nothing within 3 s.
+        assert!(worst <= 1e-9 * scale, "{name}: {worst:e} (scale {scale})");
+    }
+}
+
+#[test]
+fn a_diverging_joint_stops_the_whole_chain_and_is_named() {
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    let mut draw = Draw::new(13);
+    let chain = draw.chain(3);
+    let transmissions = [Transmission { k: 100.0, d: 1.232, b: 0.55 }; 3];
+    let mut specs = [paper_run(PlantParams::PAPER, 2000); 3];
+    // Joint 1's divergence limit is below what its motor needs at once.
+    specs[1].sim.max_abs = 1e-3;
+    let mut metrics = flexjoint_core::Metrics::lanes(Wide([0.0; 8]), 1e-3);
+    let outcome = ChainLoop::new(chain, &transmissions, &specs).unwrap().run(&mut metrics);
+    let (joint, divergence) = outcome.divergence.expect("joint 1 leaves its bounds");
+    assert_eq!(joint, 1);
+    assert!(outcome.steps < 2000);
+    assert!(divergence.value.abs() > 1e-3, "{divergence:?}");
+}

@@ -1,14 +1,18 @@
-//! The rigid-body dynamics of a chain (`flexjoint_core::chain`) for Python: M(q), C(q, q') q'
-//! + g(q), g(q), inverse and forward dynamics at one state, for analysis and for the tests
-//! against Pinocchio.
+//! Chains of n joints (`flexjoint_core::chain`) for Python: the rigid-body dynamics at one state
+//! (M(q), C(q, q') q' + g(q), g(q), inverse and forward dynamics; for analysis and the tests
+//! against Pinocchio), and the closed loop of a scenario with `[[joints]]`.
 
+use flexjoint_core::chain::closed_loop::ChainLoop;
+use flexjoint_core::chain::log::JointsLog;
 use flexjoint_core::chain::{aba::aba, crba::crba, rnea};
-use flexjoint_core::schema::robot;
+use flexjoint_core::schema::{joints as schema_joints, robot};
+use flexjoint_core::Metrics;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
+use crate::metrics::{divergence_dict, metrics_dict};
 use crate::spec::{guarded, Dict};
 
 /// The joint values `name` as n numbers.
@@ -52,5 +56,79 @@ pub fn chain_dynamics<'py>(
         out.set_item("rnea", vector(rnea::rnea(&chain, &q, &dq, &ddq)))?;
         out.set_item("aba", vector(aba(&chain, &q, &dq, &tau)))?;
         Ok(out)
+    })
+}
+
+/// A chain scenario (nested dicts, as its TOML file) read by the core's schema.
+fn chain_loop(scenario: &Bound<PyDict>) -> PyResult<ChainLoop> {
+    let read = schema_joints::read_chain(&Dict(scenario.clone())).map_err(PyValueError::new_err)?;
+    ChainLoop::new(read.chain, &read.transmissions, &read.joints).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// Periods of a chain's run between two looks at Python (Ctrl-C, progress): a seven-joint
+/// period costs about ten one-link periods.
+const PERIODS_PER_CHUNK: usize = 1 << 14;
+
+/// Runs a scenario with `[[joints]]`. Returns a dict: `names` (the log's columns: `t`, then
+/// `q[0]`, `dq[0]`, ... per joint), `columns` (name -> numpy array, every `decimate`-th
+/// period; empty when `log` is false), `metrics` (one dict per joint), `steps` and
+/// `divergence` (None or a dict with joint, t, signal, value). `progress(periods_done,
+/// periods_total)`, if given, is called after each chunk; Ctrl-C raises `KeyboardInterrupt`.
+#[pyfunction]
+#[pyo3(signature = (scenario, log = true, decimate = 1, progress = None))]
+pub fn simulate_chain<'py>(
+    py: Python<'py>,
+    scenario: &Bound<'py, PyDict>,
+    log: bool,
+    decimate: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let closed_loop = chain_loop(scenario)?;
+        let n = closed_loop.n();
+        let rows = if log { closed_loop.steps } else { 0 };
+        let mut recorder = (Metrics::lanes(closed_loop.window_start, closed_loop.model.ts), JointsLog::new(n, rows, decimate));
+        let mut data = closed_loop.start();
+        let mut divergence = None;
+        while data.periods < closed_loop.steps && divergence.is_none() {
+            let until = data.periods.saturating_add(PERIODS_PER_CHUNK);
+            py.allow_threads(|| {
+                if log {
+                    closed_loop.advance(&mut data, &mut recorder, until, &mut divergence)
+                } else {
+                    closed_loop.advance(&mut data, &mut recorder.0, until, &mut divergence)
+                }
+            });
+            py.check_signals()?;
+            if let Some(report) = &progress {
+                report.call1((data.periods, closed_loop.steps))?;
+            }
+        }
+        let result = PyDict::new(py);
+        let columns = PyDict::new(py);
+        let names = recorder.1.names();
+        if log {
+            for (name, column) in names.iter().zip(recorder.1.into_columns()) {
+                columns.set_item(name, PyArray1::from_vec(py, column))?;
+            }
+        }
+        let metrics = PyList::empty(py);
+        for joint in 0..n {
+            metrics.append(metrics_dict(py, &recorder.0.lane(joint).summary())?)?;
+        }
+        result.set_item("names", names)?;
+        result.set_item("columns", columns)?;
+        result.set_item("metrics", metrics)?;
+        result.set_item("steps", data.periods)?;
+        let divergence = match divergence {
+            None => None,
+            Some((joint, d)) => {
+                let dict = divergence_dict(py, &d)?;
+                dict.set_item("joint", joint)?;
+                Some(dict)
+            }
+        };
+        result.set_item("divergence", divergence)?;
+        Ok(result)
     })
 }

@@ -35,6 +35,7 @@ pub fn guarded<T>(body: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
 }
 
 /// A table of the scenario: a dict.
+#[derive(Clone)]
 pub struct Dict<'py>(pub Bound<'py, PyDict>);
 
 /// `type(value).__name__ repr(value)`, as Python's messages write a value.

@@ -14,7 +14,11 @@
 //! The joints' elasticity (K, D, B) is not here: it is the plant's ([`plant::ChainPlant`]).
 
 pub mod aba;
+#[cfg(feature = "std")]
+pub mod closed_loop;
 pub mod crba;
+#[cfg(feature = "std")]
+pub mod log;
 pub mod plant;
 pub mod rnea;
 pub mod spatial;

@@ -1,0 +1,148 @@
+//! The closed loop of a chain: the loop of [`crate::sim::advance`], with the chain's joints
+//! side by side as the lanes of [`JointLanes`] and the chain's plant ([`ChainPlant`]). Each
+//! joint has its own controller (the composite controller of the paper, one per joint, with
+//! that joint's gains and nominal model: the diagonal gain matrices of the vector form,
+//! T-eqs. 69-71), reference and disturbances; the chain's dynamics couple them.
+
+use super::plant::{ChainPlant, Transmission};
+use super::{Chain, ChainError, MAX_JOINTS};
+use crate::control::ControllerModel;
+use crate::disturbance::SharedSines;
+use crate::error::ConfigError;
+use crate::friction::NoFriction;
+use crate::lane::{Lane, Wide};
+use crate::plant::States;
+use crate::run_spec::RunSpec;
+use crate::sensor::Ideal;
+use crate::sim::{advance, Data, Divergence, Model, Recorder};
+
+/// The joints of a chain side by side: lane i is joint i (lanes past n are padding).
+pub type JointLanes = Wide<MAX_JOINTS>;
+
+/// How a chain's run ended: periods recorded, and the joint and signal that left their bounds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainOutcome {
+    pub steps: usize,
+    pub divergence: Option<(usize, Divergence)>,
+}
+
+/// A chain's closed loop, ready to run: its [`Model`] and initial state.
+#[derive(Debug, Clone, Copy)]
+pub struct ChainLoop {
+    pub model: Model<JointLanes, ChainPlant<JointLanes>>,
+    pub x0: States<JointLanes>,
+    /// Control periods of the run.
+    pub steps: usize,
+    /// Start of each joint's metrics window [s].
+    pub window_start: JointLanes,
+    n: usize,
+}
+
+/// What one joint's spec may not differ in from joint 0's: what the joints share.
+fn shared_with_first(joint: usize, spec: &RunSpec, first: &RunSpec) -> Result<(), ChainError> {
+    let at = |field, value, allowed| ChainError { joint, error: ConfigError { field, value, allowed } };
+    if (spec.sim.ts, spec.sim.substeps, spec.sim.steps) != (first.sim.ts, first.sim.substeps, first.sim.steps) {
+        return Err(at("sim.Ts", spec.sim.ts, "the time grid of joints[0]: the joints share [sim]"));
+    }
+    if spec.sensor_model()?.is_some() {
+        return Err(at("sensor", 0.0, "the ideal sensor (noise, counts and delay are not yet modelled for chains)"));
+    }
+    if spec.friction_model().is_some() {
+        return Err(at("friction", 0.0, "no motor friction (not yet modelled for chains)"));
+    }
+    if spec.controller.gravity_ff {
+        return Err(at("controller.gravity_ff", 1.0, "false: a chain's DOB takes gravity into its lumped disturbance"));
+    }
+    Ok(())
+}
+
+impl From<ConfigError> for ChainError {
+    /// An error of joint 0's spec, or one every joint shares.
+    fn from(error: ConfigError) -> Self {
+        ChainError { joint: 0, error }
+    }
+}
+
+impl ChainLoop {
+    /// The loop of `chain` with one transmission and one run spec (controller, reference,
+    /// disturbances, initial state; the time grid shared) per joint. The joints' controllers
+    /// and disturbances must have one composition (the same blocks, laws and kinds of terms).
+    pub fn new(chain: Chain, transmissions: &[Transmission], joints: &[RunSpec]) -> Result<Self, ChainError> {
+        let n = chain.n();
+        let plant = ChainPlant::new(chain, transmissions)?;
+        if joints.len() != n {
+            return Err(ConfigError { field: "joints", value: joints.len() as f64, allowed: "one run spec per joint" }.into());
+        }
+        let mut controllers: Vec<ControllerModel> = Vec::with_capacity(n);
+        let mut disturbances: Vec<SharedSines> = Vec::with_capacity(n);
+        for (i, spec) in joints.iter().enumerate() {
+            let at = |error| ChainError { joint: i, error };
+            shared_with_first(i, spec, &joints[0])?;
+            spec.sim.validated().map_err(at)?;
+            let controller = ControllerModel::new(&spec.controller).map_err(at)?;
+            let sines = SharedSines::new(&spec.disturbances);
+            if i > 0 && controller.shape() != controllers[0].shape() {
+                return Err(at(ConfigError { field: "controller", value: i as f64, allowed: "the composition of joints[0] (the same blocks, laws and reference terms)" }));
+            }
+            if i > 0 && sines.shape() != disturbances.first().map(SharedSines::shape).expect("joint 0's") {
+                return Err(at(ConfigError { field: "disturbance", value: i as f64, allowed: "the kinds of terms of joints[0]'s disturbances" }));
+            }
+            controllers.push(controller);
+            disturbances.push(sines);
+        }
+        let lane = |i: usize| i.min(n - 1);
+        let first = &joints[0];
+        let model = Model {
+            plant,
+            controller: ControllerModel::stack(|i| &controllers[lane(i)]),
+            disturbances: SharedSines::stack(|i| &disturbances[lane(i)]),
+            ts: first.sim.ts,
+            substeps: first.sim.substeps,
+            max_abs: JointLanes::from_fn(|i| joints[lane(i)].sim.max_abs),
+            joined: true,
+        };
+        // Padding joints start and stay at rest (their motors have 1/B = 0).
+        let x0 = core::array::from_fn(|c| JointLanes::from_fn(|i| if i < n { joints[i].sim.x0[c] } else { 0.0 }));
+        let window_start = JointLanes::from_fn(|i| joints[lane(i)].window_start);
+        Ok(ChainLoop { model, x0, steps: first.sim.steps, window_start, n })
+    }
+
+    /// Number of joints.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// The loop at period 0: x0, the controllers at rest, the chain's joints live.
+    pub fn start(&self) -> Data<JointLanes> {
+        let mut data = Data::start(self.x0);
+        data.live = JointLanes::mask_from_fn(|i| i < self.n);
+        data
+    }
+
+    /// Runs the periods from `data.periods` up to `until` (at most the run's steps), or until a
+    /// joint leaves its bounds, which stops them all and is kept in `divergence`. Advanced in
+    /// pieces it gives the results of one run, bit for bit ([`crate::sim::advance`]).
+    pub fn advance<R: Recorder<JointLanes>>(
+        &self,
+        data: &mut Data<JointLanes>,
+        recorder: &mut R,
+        until: usize,
+        divergence: &mut Option<(usize, Divergence)>,
+    ) {
+        if divergence.is_some() {
+            return;
+        }
+        let mut stopped = |joint: usize, _: usize, d: Divergence| {
+            divergence.get_or_insert((joint, d));
+        };
+        advance(&self.model, data, &mut Ideal, &NoFriction, recorder, until.min(self.steps), &mut stopped);
+    }
+
+    /// Runs every period from x0, or until a joint leaves its bounds (which stops them all).
+    pub fn run<R: Recorder<JointLanes>>(&self, recorder: &mut R) -> ChainOutcome {
+        let mut data = self.start();
+        let mut divergence = None;
+        self.advance(&mut data, recorder, self.steps, &mut divergence);
+        ChainOutcome { steps: data.periods, divergence }
+    }
+}
