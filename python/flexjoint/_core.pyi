@@ -12,6 +12,7 @@ import numpy.typing as npt
 __all__ = [
     "simulate", "CoreController", "BatchJob", "schema", "check_scenario", "describe_run", "number_kind", "run_parts",
     "METRIC_NAMES", "LOG_COLUMNS", "Metrics", "DivergenceCheck", "Signal", "Disturbances", "_elementary",
+    "chain_dynamics", "simulate_chain", "check_chain",
 ]
 
 def schema() -> dict[str, Any]:
@@ -46,6 +47,28 @@ def simulate(
     ``steps``, ``divergence``."""
 
 @final
+def chain_dynamics(
+    robot: dict[str, Any],
+    q: Sequence[float],
+    dq: Sequence[float],
+    ddq: Sequence[float],
+    tau: Sequence[float],
+) -> dict[str, npt.NDArray[np.float64]]:
+    """A chain's rigid-body dynamics at one state: ``M``, ``nle`` (C dq + g), ``g``, ``rnea``
+    (M ddq + C dq + g) and ``aba`` (the ddq that ``tau`` gives)."""
+
+def simulate_chain(
+    scenario: dict[str, Any],
+    log: bool = True,
+    decimate: int = 1,
+    progress: Callable[[int, int], object] | None = None,
+) -> dict[str, Any]:
+    """Runs a scenario with ``[[joints]]``: ``names``, ``columns`` (``t``, ``q[0]``, ...),
+    ``metrics`` (one dict per joint), ``steps``, ``divergence`` (with ``joint``)."""
+
+def check_chain(scenario: dict[str, Any]) -> dict[str, Any]:
+    """Checks a scenario with ``[[joints]]`` as a run would: ``n``, ``steps``, ``ts``."""
+
 class CoreController:
     """The fault-safe per-step controller of a scenario (``GuardedController``)."""
 

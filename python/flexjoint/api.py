@@ -7,6 +7,7 @@ from pathlib import Path
 
 from . import _core
 from .backends import simulate_with_backend
+from .chain import ChainResult, ChainScenario, simulate_chain
 from .controller import Controller, FaultStatus
 from .progress import is_callback, progress_bar
 from .result import SimulationResult
@@ -24,8 +25,9 @@ def _check_log_size(scenario: Scenario, log: bool) -> None:
             "or run with log=False")
 
 
-def simulate(scenario: Scenario | str | Path, log: bool = True, progress=None) -> SimulationResult:
+def simulate(scenario: Scenario | ChainScenario | str | Path, log: bool = True, progress=None) -> SimulationResult | ChainResult:
     """Runs one scenario in the Rust core (GIL released), or with the plant backend ``sim.backend`` names.
+    A chain scenario (``[[joints]]``) gives a :class:`flexjoint.chain.ChainResult`.
 
     Parameters
     ----------
@@ -50,6 +52,9 @@ def simulate(scenario: Scenario | str | Path, log: bool = True, progress=None) -
         looks for it between them.
     """
     scenario = as_scenario(scenario)
+    if isinstance(scenario, ChainScenario):
+        with _run_progress(progress, scenario) as report:
+            return simulate_chain(scenario, log, report)
     _check_log_size(scenario, log)
     if scenario.get("sim.backend") != "builtin":  # a plant backend, docs/backends.md
         return simulate_with_backend(scenario, log)
@@ -67,13 +72,14 @@ LONG_RUN_WORK = 10**7
 
 
 @contextmanager
-def _run_progress(progress, scenario: Scenario):
+def _run_progress(progress, scenario: Scenario | ChainScenario):
     """The function the core calls after each chunk of a run: the user's callback, a bar's
     update, or None; the bar is closed however the run ends (Ctrl-C included)."""
     if is_callback(progress):
         yield progress
         return
-    work = scenario.steps * (scenario.get("sim.substeps") + 1)
+    substeps = scenario.substeps if isinstance(scenario, ChainScenario) else scenario.get("sim.substeps")
+    work = scenario.steps * (substeps + 1)
     short = progress is None and work < LONG_RUN_WORK
     bar = None if short else progress_bar(progress, scenario.steps, unit="period", desc="flexjoint simulate")
     if bar is None:

@@ -67,6 +67,42 @@ def plot_result(result, panels, path=None):
     return _save(fig, path)
 
 
+def plot_joints(result, signals, path=None):
+    """A chain's run: one panel per signal of ``signals`` (``e`` for the tracking error), every
+    joint in it."""
+    fig = new_figure(path, figsize=(8, 2.2 * len(signals)))
+    axes = fig.subplots(len(signals), 1, sharex=True, squeeze=False)
+    t = result["t"]
+    for ax, signal in zip(axes[:, 0], signals):
+        for joint in range(result.n_joints):
+            ax.plot(*envelope(t, result[f"{signal}[{joint}]"]), label=f"joint {joint}", lw=0.8)
+        ax.set_ylabel(f"{signal} [{UNITS[signal]}]", fontsize=8)
+        ax.legend(loc="upper right", fontsize=7, ncol=min(result.n_joints, 4))
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[0, 0].set_title(result.scenario.description or result.scenario.name, fontsize=9)
+    if result.diverged:
+        axes[0, 0].text(0.02, 0.9, result.message(), transform=axes[0, 0].transAxes, color="red", fontsize=8)
+    return _save(fig, path)
+
+
+def joint_errors(runs: dict, title: str, path=None):
+    """The tracking error of each joint (one panel per joint) under several controllers
+    (``runs``: label -> ChainResult)."""
+    n = next(iter(runs.values())).n_joints
+    fig = new_figure(path, figsize=(8, 1.6 * n + 0.8))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
+    for joint, ax in enumerate(axes[:, 0]):
+        for label, run in runs.items():
+            ax.plot(*envelope(run["t"], run.e(joint)), label=label, lw=0.8)
+        ax.set_ylabel(f"e[{joint}] [rad]", fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="upper right", fontsize=7, ncol=len(runs))
+    axes[0, 0].set_title(title, fontsize=9)
+    axes[-1, 0].set_xlabel("t [s]")
+    return _save(fig, path)
+
+
 def _errors(runs, names, title, path):
     fig = new_figure(path, figsize=(7, 3.2))
     ax = fig.subplots()

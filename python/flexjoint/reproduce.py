@@ -11,7 +11,7 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import claims, plots, strictjson
+from . import claims, joints_report, plots, strictjson
 from .montecarlo import histogram, montecarlo, summary_markdown
 from .api import simulate
 from .files import staged
@@ -253,7 +253,7 @@ def run_tuned(scenario_dir: Path = TUNED, progress=None) -> Tuned:
 
 
 def report(all_runs: dict, verdicts: dict, figures: list[Path], study: dict | None = None,
-           tuned: Tuned | None = None) -> str:
+           tuned: Tuned | None = None, joints: joints_report.JointRuns | None = None) -> str:
     """The text of REPORT.md."""
     first = all_runs["paper"]["proposed_both"].scenario
     columns = {**verdicts, "tuned": tuned.verdicts} if tuned else verdicts
@@ -285,6 +285,8 @@ def report(all_runs: dict, verdicts: dict, figures: list[Path], study: dict | No
     if study:
         block = robustness_block(study).split("\n")[1:-1]
         parts += ["## Robustness: Monte Carlo under model mismatch", ""] + block + ["", "![robustness](robustness.png)", ""]
+    if joints:
+        parts += joints_report.section(joints)
     parts += ["## Figures", ""] + [f"![{p.stem}]({p.name})" for p in figures] + [""]
     if tuned and tuned.figures:
         parts += ["### Tuned gains", ""] + [f"![{p.stem}]({p.parent.name}/{p.name})" for p in tuned.figures] + [""]
@@ -346,6 +348,7 @@ def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: in
     """
     all_runs = {law: run_all(law=law, progress=progress) for law in LAWS}
     tuned = run_tuned(progress=progress)
+    joints = joints_report.run_joints(progress=progress)
     diverged = [f"{law}/{n}: {r.message()}" for law, runs in {**all_runs, "tuned": tuned.runs}.items()
                 for n, r in runs.items() if r.diverged]
     if diverged:
@@ -373,11 +376,13 @@ def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: in
         if study:
             histogram(study, stage / "robustness.png")
             metrics["robustness"] = {label: r.summary() for label, r in study.items()}
+        joints_report.figures(joints, stage, out)
+        metrics["n_joints"] = joints_report.metrics(joints)
         strictjson.write(stage / "metrics.json", metrics)
-        (stage / "REPORT.md").write_text(report(all_runs, verdicts, figures, study, tuned))
+        (stage / "REPORT.md").write_text(report(all_runs, verdicts, figures, study, tuned, joints))
     if readme is not None:
         _refresh_readme(readme, out, figures, verdicts, study, tuned)
-    progress(f"wrote {', '.join(p.name for p in figures)}, metrics.json, REPORT.md to {out}, "
+    progress(f"wrote {', '.join(p.name for p in figures + joints.figures)}, metrics.json, REPORT.md to {out}, "
              f"the tuned figures to {out / TUNED.name}")
     return {**verdicts, "tuned": tuned.verdicts}
 

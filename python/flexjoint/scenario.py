@@ -21,13 +21,11 @@ from pathlib import Path
 from typing import Any
 
 from . import _core
+from .chain import ChainScenario, is_chain
+from .errors import ScenarioError
 
 #: Largest trajectory log accepted, in samples (13 float64 columns each): about 2 GiB.
 MAX_LOG_SAMPLES = 20_000_000
-
-
-class ScenarioError(ValueError):
-    """A scenario key is missing, unknown, of the wrong type or out of range."""
 
 
 @dataclass(frozen=True)
@@ -365,8 +363,9 @@ def _read_text(path: Path) -> str:
                             "a scenario file must be saved as UTF-8") from None
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Reads and validates a scenario TOML file.
+def load_scenario(path: str | Path) -> "Scenario | ChainScenario":
+    """Reads and validates a scenario TOML file: a :class:`Scenario`, or a
+    :class:`flexjoint.chain.ChainScenario` if the file has ``[[joints]]`` (a robot of n joints).
 
     Raises
     ------
@@ -380,14 +379,16 @@ def load_scenario(path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as e:
         raise ScenarioError(f"{path}: not valid TOML: {e}") from None
     try:
+        if is_chain(raw):
+            return ChainScenario.from_dict(raw, path)
         return Scenario(validate(raw), path)
     except ScenarioError as e:
         raise ScenarioError(f"{path}: {e}") from None
 
 
-def as_scenario(scenario: "Scenario | str | Path") -> Scenario:
-    """A Scenario as it is, or the scenario file at a path."""
-    if isinstance(scenario, Scenario):
+def as_scenario(scenario: "Scenario | ChainScenario | str | Path") -> "Scenario | ChainScenario":
+    """A Scenario (or ChainScenario) as it is, or the scenario file at a path."""
+    if isinstance(scenario, (Scenario, ChainScenario)):
         return scenario
     if isinstance(scenario, (str, Path)):
         return load_scenario(scenario)
