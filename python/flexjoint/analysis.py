@@ -26,6 +26,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from .chain import one_link
 from .scenario import Scenario, ScenarioError
 
 INPUTS = ["q_d", "tau_f", "tau_ext"]
@@ -599,6 +600,7 @@ def analyze(scenario: Scenario) -> Analysis:
         ``stable`` (continuous model) and ``discrete_stable`` (sampled-data model at Ts) say
         whether the linearised closed loop is asymptotically stable.
     """
+    one_link(scenario, "flexjoint.analyze")
     rest = equilibrium(scenario)
     sys = linearize(scenario)
     poles = np.linalg.eigvals(np.asarray(sys.A))

@@ -51,7 +51,7 @@ def simulate(scenario: Scenario | ChainScenario | str | Path, log: bool = True, 
         On Ctrl-C, within a tenth of a second: the core runs in chunks with the GIL released and
         looks for it between them.
     """
-    scenario = as_scenario(scenario)
+    scenario = as_scenario(scenario, chains=True)
     if isinstance(scenario, ChainScenario):
         with _run_progress(progress, scenario) as report:
             return simulate_chain(scenario, log, report)

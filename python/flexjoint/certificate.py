@@ -28,6 +28,7 @@ from .analysis import broken_loop
 from .batch import simulate_batch
 from . import strictjson
 from .montecarlo import montecarlo
+from .chain import one_link
 from .scenario import Scenario
 
 
@@ -125,6 +126,7 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
         Ctrl-C during the search keeps the best candidate so far (``certificate["search"]
         ["interrupted"]``); the verification still runs.
     """
+    one_link(scenario, "flexjoint.tune")
     settings = settings or tuning.Settings()
     say = progress or (lambda text: None)
 

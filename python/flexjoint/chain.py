@@ -22,12 +22,20 @@ from . import _core
 from .names import UNITS
 from .errors import ScenarioError
 
-__all__ = ["ChainResult", "ChainScenario", "JOINT_SIGNAL", "is_chain", "simulate_chain"]
+__all__ = ["ChainResult", "ChainScenario", "JOINT_SIGNAL", "is_chain", "one_link", "simulate_chain"]
 
 #: A per-joint column of a chain's log: ``q[0]``, ``tau_m[2]``.
 JOINT_SIGNAL = re.compile(r"^(\w+)\[(\d+)\]$")
 #: A key of one joint's table: ``joints[1].controller.ismc.d_max``.
 JOINT_KEY = re.compile(r"^joints\[(\d+)\]\.(.+)$")
+
+
+def one_link(scenario, what: str) -> None:
+    """Raises ScenarioError if ``scenario`` is a chain: ``what`` (an API or a command) takes
+    one-link scenarios only, for now."""
+    if isinstance(scenario, ChainScenario):
+        raise ScenarioError(f"{scenario.path or scenario.name}: {what} takes one-link scenarios; a scenario with "
+                            "[[joints]] runs with flexjoint.simulate (flexjoint simulate, reproduce) only, for now")
 
 
 def is_chain(raw: dict) -> bool:

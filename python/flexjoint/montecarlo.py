@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .batch import BatchResult, scenario_for, simulate_batch
+from .chain import one_link
 from .scenario import Scenario, ScenarioError, number_value
 
 #: Truncation of the normal distribution, in standard deviations.
@@ -87,6 +88,7 @@ class MonteCarloResult:
 
 def montecarlo(scenario: Scenario, n: int, seed: int, progress=None, client=None) -> MonteCarloResult:
     """Runs ``n`` draws of the scenario's ``[montecarlo]`` declaration on the batch engine."""
+    one_link(scenario, "flexjoint.montecarlo")
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise ScenarioError(f"--n = {n!r}: allowed values are integers >= 1")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from . import _core
-from .chain import ChainScenario, is_chain
+from .chain import ChainScenario, is_chain, one_link
 from .errors import ScenarioError
 
 #: Largest trajectory log accepted, in samples (13 float64 columns each): about 2 GiB.
@@ -386,12 +386,17 @@ def load_scenario(path: str | Path) -> "Scenario | ChainScenario":
         raise ScenarioError(f"{path}: {e}") from None
 
 
-def as_scenario(scenario: "Scenario | ChainScenario | str | Path") -> "Scenario | ChainScenario":
-    """A Scenario (or ChainScenario) as it is, or the scenario file at a path."""
-    if isinstance(scenario, (Scenario, ChainScenario)):
-        return scenario
+def as_scenario(scenario: "Scenario | ChainScenario | str | Path", chains: bool = False) -> "Scenario | ChainScenario":
+    """A Scenario as it is, or the scenario file at a path; a ChainScenario (``[[joints]]``) only
+    where ``chains`` says the caller takes one, else a ScenarioError that says so."""
     if isinstance(scenario, (str, Path)):
-        return load_scenario(scenario)
+        scenario = load_scenario(scenario)
+    if isinstance(scenario, ChainScenario):
+        if not chains:
+            one_link(scenario, "this")
+        return scenario
+    if isinstance(scenario, Scenario):
+        return scenario
     raise TypeError(f"scenario: expected a Scenario or a path to a TOML file, got {type(scenario).__name__}")
 
 
