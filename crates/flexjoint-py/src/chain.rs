@@ -132,3 +132,18 @@ pub fn simulate_chain<'py>(
         Ok(result)
     })
 }
+
+/// Checks a scenario with `[[joints]]` as a run would (the robot, every joint's tables, the
+/// composition the joints share) without running it. Returns {"n": joints, "steps": periods,
+/// "ts": Ts}; raises ValueError naming the key (and the joint) otherwise.
+#[pyfunction]
+pub fn check_chain<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let closed_loop = chain_loop(scenario)?;
+        let out = PyDict::new(py);
+        out.set_item("n", closed_loop.n())?;
+        out.set_item("steps", closed_loop.steps)?;
+        out.set_item("ts", closed_loop.model.ts)?;
+        Ok(out)
+    })
+}

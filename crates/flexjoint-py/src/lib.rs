@@ -224,6 +224,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(elementary::elementary, m)?)?;
     m.add_function(wrap_pyfunction!(chain::chain_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(chain::simulate_chain, m)?)?;
+    m.add_function(wrap_pyfunction!(chain::check_chain, m)?)?;
     m.add_function(wrap_pyfunction!(spec::schema, m)?)?;
     m.add_function(wrap_pyfunction!(spec::check_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(spec::describe_run, m)?)?;

@@ -10,6 +10,10 @@ use super::{Chain, Joints, MAX_JOINTS};
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
 /// accelerations; inward, each link's articulated inertia and bias force (the link with
 /// everything beyond it, as it feels through its joint); outward again, the accelerations.
+/// Never inlined: the loop evaluates it at four RK4 stages, and four inlined copies of its
+/// unrolled 6x6 products made one function that took the compiler many minutes, for a call
+/// that costs nothing beside the algorithm.
+#[inline(never)]
 pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
     let joints = chain.joints();

@@ -87,7 +87,7 @@ fn joints<L: Lane>(n: usize, v: L) -> Joints {
 impl<L: Lane> Dynamics<L> for ChainPlant<L> {
     /// x' = (q', M^-1 (tau + tau_ext - C q' - g), th', (tau_m + tau_f - tau)/B) (T-eq. 62), the
     /// link accelerations by the articulated-body algorithm.
-    #[inline(always)]
+    #[inline]
     fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
         let n = self.chain.n();
         let tau = self.k * (x[2] - x[0]) + self.d * (x[3] - x[1]);
