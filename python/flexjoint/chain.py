@@ -171,7 +171,8 @@ class ChainResult:
         """The log as CSV with a header row ``name [unit]`` (as :meth:`SimulationResult.to_csv`)."""
         from .csvfile import write_columns
 
-        header = ",".join(f"{n} [{UNITS[JOINT_SIGNAL.sub(r'\1', n)]}]" for n in self.columns)
+        base = r"\1"  # outside the f-string: Python < 3.12 allows no backslash inside one
+        header = ",".join(f"{n} [{UNITS[JOINT_SIGNAL.sub(base, n)]}]" for n in self.columns)
         return write_columns(path, self.columns, header, progress)
 
     def plot(self, panels=("e", "tau_m"), path: str | Path | None = None):
