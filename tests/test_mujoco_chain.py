@@ -233,8 +233,9 @@ def completed(name: str):
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_python_controllers_give_the_builtin_torques(name):
     # The closed loop below steps one Controller per joint: fed the built-in run's states, they
-    # give its motor torques, so they are the chain's controllers.
-    scenario, result = completed(name)
+    # give its motor torques, so they are the chain's controllers (up to where a run that
+    # diverges stops).
+    scenario, result = builtin_run(name)
     n = scenario.n_joints
     controllers = joint_controllers(scenario.raw)
     x = [logged(result, s, n) for s in STATE_NAMES]
@@ -255,10 +256,10 @@ def test_mujoco_closed_loop_tracks_the_builtin_chain_over_5_s(name):
     assert dq < LOOP_TOL and dth < LOOP_TOL, f"{name}: max |q_mujoco - q_core| = {dq:.3g} rad, max |th difference| = {dth:.3g} rad"
 
 
-@pytest.mark.parametrize("name", ["two_link"])
+@pytest.mark.parametrize("name", SCENARIOS)
 def test_replayed_torques_give_the_builtin_trajectory_over_5_s(name):
     # Open loop: the two-link arm hangs (gravity pulls it back), so a replay does not amplify
-    # the engines' differences; the seven-joint arm's does (docs/backends.md, "n joints").
+    # the engines' differences (docs/backends.md, "n joints").
     scenario, result = completed(name)
     n = scenario.n_joints
     run = replay_run(name)
