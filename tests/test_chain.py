@@ -60,7 +60,7 @@ def test_each_joint_follows_its_reference(two_link):
     ("joints[1].controller.dob.cutoff", -5.0, r"joints\[1\]\.controller\.dob\.cutoff = -5\.0"),
     ("controller.link.kd", -1.0, r"^controller\.link\.kd = -1\.0"),
     ("joints[0].controller.gravity_ff", True, r"joints\[0\]\.controller\.gravity_ff"),
-    ("joints[1].controller.ismc.enabled", False, r"joints\[1\]\.controller: .*composition of joints\[0\]"),
+    ("joints[1].controller.ismc.enabled", False, r"joints\[1\]\.controller: its composition .* differs from joints\[0\]'s"),
     ("joints[0].sim.T", 2.0, r"joints\[0\]\.sim: not allowed in a joint's table"),
     ("joints[0].colour", "red", r"joints\[0\]\.colour: unknown key"),
 ])
@@ -81,8 +81,9 @@ def test_a_shared_change_reaches_every_joint_that_does_not_override_it(two_link)
 
 def pendulum_chain(plant: dict) -> dict:
     """A chain of one joint whose link is the one-link plant: a pendulum about z hanging along
-    +x under gravity along +x, M = izz + m l^2, mgl = m g0 l."""
-    mass, g0 = 4.2, 9.81
+    +x under gravity along +x, M = izz + m l^2, mgl = m g0 l; the mass puts half of M in m l^2."""
+    g0 = 9.81
+    mass = 2 * plant["mgl"] ** 2 / (plant["M"] * g0**2)
     length = plant["mgl"] / (mass * g0)
     izz = plant["M"] - mass * length**2
     return {"gravity": [g0, 0.0, 0.0], "joint": {
@@ -98,6 +99,7 @@ def test_a_chain_of_one_joint_is_the_one_link_scenario():
     raw = one_link.to_toml_dict()
     plant = raw.pop("plant")
     raw.pop("model")
+    raw.pop("mismatch", None)  # all factors 1: the plant is the model
     plant.pop("preset", None)
     chain = pendulum_chain(plant)
     raw["robot"] = {"gravity": chain["gravity"]}

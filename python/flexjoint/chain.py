@@ -20,7 +20,7 @@ import numpy as np
 
 from . import _core
 from .names import UNITS
-from .errors import ScenarioError
+from .errors import ScenarioError, SimulationDiverged
 
 __all__ = ["ChainResult", "ChainScenario", "JOINT_SIGNAL", "is_chain", "one_link", "simulate_chain"]
 
@@ -163,9 +163,7 @@ class ChainResult:
                 f"(limit sim.max_abs)")
 
     def check(self) -> "ChainResult":
-        """Returns self, or raises :class:`flexjoint.result.SimulationDiverged` if the run stopped early."""
-        from .result import SimulationDiverged
-
+        """Returns self, or raises :class:`flexjoint.SimulationDiverged` if the run stopped early."""
         if self.diverged:
             raise SimulationDiverged(self.message())
         return self

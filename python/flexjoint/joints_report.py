@@ -83,7 +83,7 @@ def section(joints: JointRuns) -> list[str]:
              "The scenarios of `scenarios/n_joints/` (values and sources in `docs/n_joints_sources.md`), each "
              "under the proposed controller and the two baselines (the same files with `controller.ismc.enabled = "
              "false` and `controller.dob.enabled = false`). One controller per joint (docs/theory.md, \"n joints\"); "
-             "the gains in the files are placeholders, not tuned. Each cell lists the joints in order, base to tip.", ""]
+             "the gains are the files' (docs/n_joints_sources.md, \"Controller gains\"), not tuned. Each cell lists the joints in order, base to tip.", ""]
     for name, runs in joints.runs.items():
         scenario = next(iter(runs.values())).scenario
         lines += [f"### {name}: {scenario.description}", "",

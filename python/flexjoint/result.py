@@ -7,15 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import SimulationDiverged
 from .names import METRIC_DOCS, UNITS
 from .plots import plot_result
 from .scenario import Scenario
 
 __all__ = ["METRIC_DOCS", "NoTrajectoryError", "SimulationDiverged", "SimulationResult", "UNITS"]
-
-
-class SimulationDiverged(RuntimeError):
-    """Raised by :meth:`SimulationResult.check` when a run stopped early."""
 
 
 class NoTrajectoryError(LookupError):

@@ -15,7 +15,10 @@ use super::robot::{self, JOINT_KEYS};
 use crate::chain::crba::crba;
 use crate::chain::plant::Transmission;
 use crate::chain::{Chain, MAX_JOINTS};
+use crate::control::ControllerModel;
+use crate::disturbance::SharedSines;
 use crate::plant::PlantParams;
+use super::spec::ScenarioSpec;
 use crate::run_spec::RunSpec;
 
 /// Tables a scenario with joints may not have: the joints are its plant.
@@ -97,6 +100,26 @@ impl<T: Tree + Clone> Tree for Overlay<T> {
     }
 }
 
+/// The joints' controllers and disturbances side by side need one composition: the blocks and
+/// laws, the kinds of the reference's and the disturbances' terms of joint 0.
+fn check_one_composition(specs: &[ScenarioSpec]) -> Result<(), String> {
+    let shapes = |spec: &ScenarioSpec| {
+        let controller = ControllerModel::new(&spec.run_spec().controller).map(|c| c.shape()).ok();
+        (controller, SharedSines::new(&spec.disturbances).shape())
+    };
+    let first = shapes(&specs[0]);
+    for (i, spec) in specs.iter().enumerate().skip(1) {
+        let (controller, disturbances) = shapes(spec);
+        if controller != first.0 {
+            return Err(format!("joints[{i}].controller: its composition (blocks, laws, kinds of reference terms) differs from joints[0]'s; the joints of a chain share one"));
+        }
+        if disturbances != first.1 {
+            return Err(format!("joints[{i}].disturbance: its kinds of terms differ from joints[0]'s; the joints of a chain share them (a term of amplitude 0 fills a gap)"));
+        }
+    }
+    Ok(())
+}
+
 /// Reads a scenario with `[[joints]]`. Errors of a joint's own keys name the joint.
 pub fn read_chain<T: Tree + Clone>(root: &T) -> Result<ChainScenario, String> {
     let joints = root.get("joints").ok_or("joints: missing; a chain scenario has [[joints]] tables")?;
@@ -129,6 +152,7 @@ pub fn read_chain<T: Tree + Clone>(root: &T) -> Result<ChainScenario, String> {
         *q = spec.sim.x0[0];
     }
     let m = crba(&chain, &q0);
+    check_one_composition(&specs)?;
     let joints = specs
         .iter_mut()
         .zip(&transmissions)
