@@ -33,6 +33,8 @@ pytestmark = pytest.mark.skipif(mujoco is None, reason="mujoco not installed (th
 
 N_JOINTS = Path(__file__).resolve().parent.parent / "scenarios" / "n_joints"
 SCENARIOS = ("two_link", "seven_joint")
+#: MuJoCo steps per control period in the closed loop.
+MUJOCO_SUBSTEPS = 2
 #: Rigid-body quantities: relative error max|mujoco - core| / max|core|.
 RTOL = 1e-10
 #: Control period and horizon of the runs compared [s].
@@ -207,7 +209,10 @@ def closed_loop_run(name: str) -> dict:
     core's order (read x(t_k), step, hold tau_m over the period)."""
     scenario, result = builtin_run(name)
     n = scenario.n_joints
-    plant = MujocoChain(scenario.raw)
+    # Two MuJoCo steps per period: MuJoCo holds the disturbances over a step (at its midpoint),
+    # the core evaluates them at each RK4 stage; at h = Ts/2 MuJoCo is within 1e-9 rad of h = Ts/4,
+    # so what remains is the core's own RK4 error at Ts (docs/backends.md, "n joints").
+    plant = MujocoChain(scenario.raw, substeps=MUJOCO_SUBSTEPS)
     controllers = joint_controllers(scenario.raw)
     plant.reset(*(logged(result, s, n)[0] for s in STATE_NAMES))
     steps, ts = len(result["t"]), scenario.ts
@@ -256,10 +261,11 @@ def test_mujoco_closed_loop_tracks_the_builtin_chain_over_5_s(name):
     assert dq < LOOP_TOL and dth < LOOP_TOL, f"{name}: max |q_mujoco - q_core| = {dq:.3g} rad, max |th difference| = {dth:.3g} rad"
 
 
-@pytest.mark.parametrize("name", SCENARIOS)
+@pytest.mark.parametrize("name", ["two_link"])
 def test_replayed_torques_give_the_builtin_trajectory_over_5_s(name):
     # Open loop: the two-link arm hangs (gravity pulls it back), so a replay does not amplify
-    # the engines' differences (docs/backends.md, "n joints").
+    # the engines' differences (docs/backends.md, "n joints"). The seven-joint arm's open loop is
+    # unstable (its upper arm held up against gravity): a replay drifts away from any engine.
     scenario, result = completed(name)
     n = scenario.n_joints
     run = replay_run(name)
