@@ -381,7 +381,7 @@ def reproduce(out: Path, readme: Path | None = None, progress=print, mc_runs: in
         strictjson.write(stage / "metrics.json", metrics)
         (stage / "REPORT.md").write_text(report(all_runs, verdicts, figures, study, tuned, joints))
     if readme is not None:
-        _refresh_readme(readme, out, figures, verdicts, study, tuned)
+        _refresh_readme(readme, out, figures + joints.figures, verdicts, study, tuned)
     progress(f"wrote {', '.join(p.name for p in figures + joints.figures)}, metrics.json, REPORT.md to {out}, "
              f"the tuned figures to {out / TUNED.name}")
     return {**verdicts, "tuned": tuned.verdicts}

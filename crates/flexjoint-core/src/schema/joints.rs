@@ -100,6 +100,15 @@ impl<T: Tree + Clone> Tree for Overlay<T> {
     }
 }
 
+/// A chain's controllers have no static gravity feed-forward: g(q_d)/K of one link is not the
+/// chain's gravity, which the DOB takes into its lumped disturbance (T-eq. 69).
+fn no_gravity_feed_forward(spec: &ScenarioSpec, at: &str) -> Result<(), String> {
+    if spec.controller.gravity_ff {
+        return Err(format!("{at}controller.gravity_ff = True: allowed is False for a chain (the DOB takes the chain's gravity into its lumped disturbance)"));
+    }
+    Ok(())
+}
+
 /// The joints' controllers and disturbances side by side need one composition: the blocks and
 /// laws, the kinds of the reference's and the disturbances' terms of joint 0.
 fn check_one_composition(specs: &[ScenarioSpec]) -> Result<(), String> {
@@ -142,10 +151,12 @@ pub fn read_chain<T: Tree + Clone>(root: &T) -> Result<ChainScenario, String> {
         }
     }
     // The shared tables alone first, so that their errors do not name a joint.
-    read(Overlay::joint(root, None))?;
+    no_gravity_feed_forward(&read(Overlay::joint(root, None))?, "")?;
     let mut specs = Vec::with_capacity(tables.len());
     for (i, t) in tables.iter().enumerate() {
-        specs.push(read(Overlay::joint(root, Some(t))).map_err(|e| format!("joints[{i}].{e}"))?);
+        let spec = read(Overlay::joint(root, Some(t))).map_err(|e| format!("joints[{i}].{e}"))?;
+        no_gravity_feed_forward(&spec, &format!("joints[{i}]."))?;
+        specs.push(spec);
     }
     let mut q0 = [0.0; MAX_JOINTS];
     for (q, spec) in q0.iter_mut().zip(&specs) {
