@@ -33,15 +33,15 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
-
-import flexjoint
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "scenarios/paper/proposed_both.toml"
@@ -85,17 +85,24 @@ def machine() -> str:
     return f"{cpu}, {os.cpu_count()} logical CPUs{mem}; {platform.system()} {platform.release()}, Python {platform.python_version()}"
 
 
+def target_dir() -> Path:
+    """Cargo's target directory: $CARGO_TARGET_DIR if set, else the checkout's `target`."""
+    return Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
+
+
 def rust_bench(*args: str) -> dict:
     """The JSON line that `target/release/flexjoint-bench ARGS` ends with (built first)."""
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexjoint-bench", "--bin", "flexjoint-bench"],
                    cwd=ROOT, check=True)
-    out = subprocess.run([str(ROOT / "target/release/flexjoint-bench"), *args], cwd=ROOT, check=True,
+    out = subprocess.run([str(target_dir() / "release/flexjoint-bench"), *args], cwd=ROOT, check=True,
                          capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
 def time_runs(scenario, repeats: int = 15, log: bool = True) -> float:
     """Median wall time of one `flexjoint.simulate` call [s]."""
+    import flexjoint
+
     flexjoint.simulate(scenario, log=log)  # warm-up
     times = []
     for _ in range(repeats):
@@ -107,6 +114,8 @@ def time_runs(scenario, repeats: int = 15, log: bool = True) -> float:
 
 def controller_step_python(scenario, calls: int = 200_000) -> float:
     """Cost of one `flexjoint.Controller.step` call from Python [s], median of 5 loops."""
+    import flexjoint
+
     ctrl = flexjoint.Controller(scenario)
     step = ctrl.step
     times = []
@@ -122,7 +131,7 @@ def c_abi_step(rounds: int) -> dict:
     """`examples/c/bench_step.c` built against `target/release/libflexjoint.a` and run: the median
     cost of one `flexjoint_controller_step` [ns] and `flexjoint_controller_footprint()`."""
     subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexjoint-c"], cwd=ROOT, check=True)
-    lib = ROOT / "target/release/libflexjoint.a"
+    lib = target_dir() / "release/libflexjoint.a"
     exe = ROOT / "target/c/bench_step"
     exe.parent.mkdir(parents=True, exist_ok=True)
     cc = os.environ.get("CC", "cc")
@@ -155,17 +164,202 @@ def sine_rows(row, sine: dict) -> None:
             row(label, f"{ns:.1f} ns/value", ns * 1e-9, f"{ns / platform_ns:.2f}x the platform's sine; the same bits at every width")
 
 
+# ---- chains: our ABA against Pinocchio's, the seven-joint closed loop, the n-joint batch ----
+
+CHAIN_SCENARIO = ROOT / "scenarios/n_joints/seven_joint.toml"
+# Pinocchio's benchmarks are built as CMake Release builds: -O3 -DNDEBUG, no -march (so is our
+# Rust build: generic x86-64, no target-cpu). The same flags here.
+PINOCCHIO_CXXFLAGS = ["-std=c++17", "-O3", "-DNDEBUG"]
+EIGEN_INCLUDE = Path("/usr/include/eigen3")
+ABA_PAIRS = 7  # alternations of our ABA timing with Pinocchio's
+
+
+def scenario_urdf(path: Path) -> tuple[str, list[float]]:
+    """The `[[joints]]` of a chain scenario as URDF text (revolute joints with limits: continuous
+    joints would make Pinocchio's nq differ from n), and the scenario's gravity."""
+    scenario = tomllib.loads(path.read_text())
+    gravity = scenario.get("robot", {}).get("gravity", [0.0, 0.0, -9.81])
+
+    def v(x):
+        return " ".join(repr(float(c)) for c in x)
+
+    parts = [f'<robot name="{scenario.get("name", path.stem)}">', '  <link name="link0"/>']
+    for i, joint in enumerate(scenario["joints"], start=1):
+        ixx, iyy, izz, ixy, ixz, iyz = joint["inertia"]
+        parts += [
+            f'  <joint name="joint{i}" type="revolute">',
+            f'    <parent link="link{i - 1}"/><child link="link{i}"/>',
+            f'    <origin xyz="{v(joint.get("origin_xyz", [0, 0, 0]))}" rpy="{v(joint.get("origin_rpy", [0, 0, 0]))}"/>',
+            f'    <axis xyz="{v(joint.get("axis", [0, 0, 1]))}"/>',
+            '    <limit lower="-3.2" upper="3.2" effort="100" velocity="10"/>',
+            "  </joint>",
+            f'  <link name="link{i}"><inertial>',
+            f'    <origin xyz="{v(joint.get("com", [0, 0, 0]))}" rpy="0 0 0"/><mass value="{float(joint["mass"])!r}"/>',
+            f'    <inertia ixx="{ixx!r}" iyy="{iyy!r}" izz="{izz!r}" ixy="{ixy!r}" ixz="{ixz!r}" iyz="{iyz!r}"/>',
+            "  </inertial></link>",
+        ]
+    parts.append("</robot>")
+    return "\n".join(parts) + "\n", [float(g) for g in gravity]
+
+
+def pinocchio_prefix() -> Path:
+    """The `pin` wheel's C++ prefix (cmeel.prefix: include/, lib/)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("pinocchio")
+    if spec is None or spec.origin is None:
+        raise RuntimeError("the pin wheel (Pinocchio) is not installed: pip install pin")
+    prefix = Path(spec.origin).resolve().parents[4]  # .../cmeel.prefix/lib/python3.X/site-packages/pinocchio
+    if not (prefix / "include/pinocchio/algorithm/aba.hpp").exists():
+        raise RuntimeError(f"no Pinocchio headers under {prefix}/include")
+    return prefix
+
+
+def build_pinocchio_aba() -> Path:
+    """benches/pinocchio_aba.cpp compiled against the wheel's headers and libraries (rpath), with
+    the compile definitions of its CMake targets (pinocchio::pinocchio_parsers): the algorithms
+    come precompiled from libpinocchio_default.so (PINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION)."""
+    if not (EIGEN_INCLUDE / "Eigen/Core").exists():
+        raise RuntimeError("Eigen's headers are needed (the pin wheel does not ship them): "
+                           "apt-get install libeigen3-dev")
+    prefix = pinocchio_prefix()
+    urdf_headers = Path(os.environ.get("URDFDOM_HEADERS") or prefix / "include/urdfdom_headers")
+    if not (urdf_headers / "urdf_model/model.h").exists():
+        raise RuntimeError("urdfdom's headers are needed (a build dependency of the pin wheel, not installed "
+                           "with it): pip install cmeel-urdfdom-headers==3.0.0, or URDFDOM_HEADERS=<dir>")
+    exe = target_dir() / "c/pinocchio_aba"
+    exe.parent.mkdir(parents=True, exist_ok=True)
+    cxx = os.environ.get("CXX", "c++")
+    lib = prefix / "lib"
+    defines = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+               "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION", "-DPINOCCHIO_WITH_URDFDOM",
+               "-DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3", "-DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0",
+               "-DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0"]
+    cmd = [cxx, *PINOCCHIO_CXXFLAGS, *defines, f"-I{EIGEN_INCLUDE}", f"-I{prefix / 'include'}", f"-I{urdf_headers}",
+           str(ROOT / "benches/pinocchio_aba.cpp"), f"-L{lib}", f"-Wl,-rpath,{lib}", "-lpinocchio_parsers",
+           "-lpinocchio_default", "-lurdfdom_model", "-lconsole_bridge", "-ltinyxml2", "-o", str(exe)]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise RuntimeError(f"{cxx} failed: {done.stderr.strip()[-3000:]}")
+    return exe
+
+
+def aba_state(k: int, i: int) -> tuple[float, float, float]:
+    """State k of joint i of the ABA timings (benches/src/chain.rs, `state`)."""
+    return (1.2 * math.sin(0.7 * k + 1.3 * i), math.cos(0.3 * k + 0.9 * i + 0.5), 5.0 * math.sin(0.11 * k + 2.1 * i + 1.0))
+
+
+def pinocchio_python_aba(urdf: str, gravity: list[float], rounds: int, states: int = 1000) -> dict:
+    """The fallback: `pinocchio.aba` through its Python binding at the same states [ns per call,
+    the binding's overhead included]."""
+    import numpy as np
+    import pinocchio
+
+    model = pinocchio.buildModelFromXML(urdf)
+    model.gravity.linear = np.array(gravity)
+    data = model.createData()
+    n = model.nv
+    xs = [tuple(np.array([aba_state(k, i)[c] for i in range(n)]) for c in range(3)) for k in range(states)]
+    ddq0 = pinocchio.aba(model, data, *xs[0]).copy()
+    times = []
+    for _ in range(rounds + 1):
+        t0 = time.perf_counter()
+        for q, dq, tau in xs:
+            pinocchio.aba(model, data, q, dq, tau)
+        times.append((time.perf_counter() - t0) / states)
+    return {"aba_ns": statistics.median(times[1:]) * 1e9, "ddq0": list(ddq0), "pinocchio": pinocchio.__version__}
+
+
+def chain_rows(row, rounds: int) -> dict:
+    """The chain rows: our ABA and Pinocchio's (C++, alternated process by process, medians),
+    the seven-joint and one-joint control periods and the n-joint batch (`flexjoint-bench
+    ROUNDS chain`). Returns the chain JSON (its `flat_ns` is the flat loop of the same run)."""
+    urdf, gravity = scenario_urdf(CHAIN_SCENARIO)
+    urdf_path = target_dir() / "c" / f"{CHAIN_SCENARIO.stem}.urdf"
+    urdf_path.parent.mkdir(parents=True, exist_ok=True)
+    urdf_path.write_text(urdf)
+    inner = str(max(3, rounds // 3))
+    try:
+        exe = build_pinocchio_aba()
+        how = f"C++, pinocchio::aba, {' '.join(PINOCCHIO_CXXFLAGS[1:])} against the pin wheel's libraries"
+
+        def pinocchio_run():
+            out = subprocess.run([str(exe), str(urdf_path), inner, *map(repr, gravity)], check=True,
+                                 capture_output=True, text=True).stdout
+            return json.loads(out.strip().splitlines()[-1])
+    except RuntimeError as why:
+        print(f"Pinocchio's C++ library could not be used ({why}); timing pinocchio.aba from Python", file=sys.stderr)
+        how = f"Python binding pinocchio.aba, nothing subtracted (C++ not built: {str(why).splitlines()[0]})"
+
+        def pinocchio_run():
+            return pinocchio_python_aba(urdf, gravity, int(inner))
+
+    ours, theirs, ratios = [], [], []
+    for _ in range(ABA_PAIRS):
+        a = rust_bench(inner, "chain", str(CHAIN_SCENARIO), "aba")
+        b = pinocchio_run()
+        ours.append(a["aba_ns"])
+        theirs.append(b["aba_ns"])
+        ratios.append(a["aba_ns"] / b["aba_ns"])
+    agree = max(abs(x - y) / max(1.0, abs(y)) for x, y in zip(a["ddq0"], b["ddq0"]))
+    ours_ns, theirs_ns, ratio = statistics.median(ours), statistics.median(theirs), statistics.median(ratios)
+    n = a["joints"]
+    where = f"{n}-joint chain ({CHAIN_SCENARIO.stem}), {a['states']} varying states"
+    row(f"ABA, {n} joints (Rust, ours)", f"{ours_ns:.1f} ns", ours_ns * 1e-9, f"{where}; median of {ABA_PAIRS} processes")
+    row(f"ABA, {n} joints (Pinocchio {b.get('pinocchio', '')})", f"{theirs_ns:.1f} ns", theirs_ns * 1e-9,
+        f"{how}; the same states, alternated with ours; q'' agrees to {agree:.1e}")
+    rows_note = f"target <= 1.5x; median of {ABA_PAIRS} pairs (range {min(ratios):.2f}-{max(ratios):.2f}x)"
+    row("ABA, ours / Pinocchio's", f"{ratio:.2f}x", None, rows_note)
+
+    c = rust_bench(str(rounds), "chain", str(CHAIN_SCENARIO))
+    row(f"{n}-joint closed loop, one control period", f"{c['period_ns'] / 1e3:.2f} us", c["period_ns"] * 1e-9,
+        f"target <= 3 us; RK4 (4 ABA) + {n} controllers, metrics only; {c['periods']} periods at Ts = {c['ts']:g} s")
+    row("1-joint chain, one control period", f"{c['one_joint_ns']:.1f} ns", c["one_joint_ns"] * 1e-9,
+        f"the flat loop's closed loop as a chain of one joint (Ts = 1e-4 s, 100,000 periods): "
+        f"{c['one_joint_over_flat']:.2f}x the flat loop measured in the same rounds ({c['flat_ns']:.1f} ns)")
+    rate = c["batch_steps_per_s"]
+    row(f"{n}-joint batch, {c['batch_threads']} threads", f"{rate / 1e6:.2f} M scenario-steps/s", 1.0 / rate,
+        f"{c['batch_runs']} runs x {c['periods'] * c['ts']:g} s at Ts = {c['ts']:g} s (initial q varied), metrics only, "
+        f"median of {c['batch_rounds']} ({c['batch_wall_s']:.2f} s); {c['batch_over_one_thread']:.2f}x the one-run period above")
+    return c
+
+
+def print_table(rows, flat_s: float) -> None:
+    print("| measurement | cost | per control period | x flat loop | note |")
+    print("|---|---|---|---|---|")
+    for name, value, per_step, note in rows:
+        if per_step is None:
+            print(f"| {name} | {value} | | | {note} |")
+            continue
+        per = f"{per_step * 1e9:,.1f} ns" if per_step < 1e-6 else f"{per_step * 1e6:,.2f} us"
+        print(f"| {name} | {value} | {per} | {per_step / flat_s:,.2f} | {note} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer rounds and runs (a smoke test, not for the docs)")
+    parser.add_argument("--only", choices=["chain"], help="only these rows (chain: ABA against Pinocchio, "
+                        "the seven-joint loop, the n-joint batch), with the flat loop of their own run")
     args = parser.parse_args()
     rounds, n_batch = (5, 1000) if args.quick else (21, 10_000)
-    scenario = flexjoint.load_scenario(SCENARIO)
-    steps = scenario.steps
     rows = []
 
     def row(name, value, per_step_s, note=""):
         rows.append((name, value, per_step_s, note))
+
+    if args.only == "chain":
+        c = chain_rows(row, rounds)
+        print(f"flexjoint bench (chain rows) — {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
+        print(f"machine: {machine()}")
+        print(f"chain: {CHAIN_SCENARIO.relative_to(ROOT)}; x flat loop: the flat reference loop of the same run "
+              f"({c['flat_ns']:.1f} ns per period)\n")
+        print_table(rows, c["flat_ns"] * 1e-9)
+        return
+
+    import flexjoint
+
+    scenario = flexjoint.load_scenario(SCENARIO)
+    steps = scenario.steps
 
     rust = rust_bench(str(rounds))
     flat_s = rust["flat_ns"] * 1e-9
@@ -195,6 +389,7 @@ def main() -> None:
     py_step = controller_step_python(scenario)
     row("flexjoint.Controller.step from Python", f"{py_step * 1e6:.2f} us/call", py_step, "per call, no plant")
     sine_rows(row, rust_bench(str(rounds), "sine"))
+    chain_rows(row, rounds)
 
     # Fresh processes, 1 and 2 threads alternated three times; the median run of each counts
     # (neighbours on a shared machine disturb single runs).
@@ -251,14 +446,7 @@ def main() -> None:
     print(f"flexjoint bench — {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}")
     print(f"machine: {machine()}")
     print(f"closed loop: {scenario.name} (proposed controller, both disturbances)\n")
-    print("| measurement | cost | per control period | x flat loop | note |")
-    print("|---|---|---|---|---|")
-    for name, value, per_step, note in rows:
-        if per_step is None:
-            print(f"| {name} | {value} | | | {note} |")
-            continue
-        per = f"{per_step * 1e9:,.1f} ns" if per_step < 1e-6 else f"{per_step * 1e6:,.2f} us"
-        print(f"| {name} | {value} | {per} | {per_step / flat_s:,.2f} | {note} |")
+    print_table(rows, flat_s)
     # The one-line summary of the Python API run, kept for scripts that read it.
     print(f"\nproposed controller, both disturbances, {steps} steps: "
           f"median {wall * 1e3:.2f} ms per run, {wall / steps * 1e9:.0f} ns per control step")

@@ -3,11 +3,13 @@
 //! closed loop, proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods,
 //! interleaved round by round so that the ratios compare like with like; then one controller
 //! step alone. Prints one JSON object (medians, ns per control period). `flexjoint-bench ROUNDS
-//! sine` times the loop's sine instead (`sine.rs`).
+//! sine` times the loop's sine instead (`sine.rs`); `flexjoint-bench ROUNDS chain [SCENARIO]`
+//! a chain's ABA, closed loop and batch (`chain.rs`).
 
 use std::hint::black_box;
 use std::time::Instant;
 
+mod chain;
 mod sine;
 
 use flexjoint_bench::{flat_loop, flat_loop_into, Setup};
@@ -26,6 +28,12 @@ fn main() {
     let on = |name: &str| only.is_empty() || only == name;
     if only == "sine" {
         sine::main(rounds);
+        return;
+    }
+    if only == "chain" {
+        // `flexjoint-bench ROUNDS chain [SCENARIO [aba]]` (`chain.rs`).
+        let aba_only = std::env::args().nth(4).is_some_and(|a| a == "aba");
+        chain::main(rounds, std::env::args().nth(3), aba_only);
         return;
     }
     if only == "batch" {
