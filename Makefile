@@ -73,7 +73,12 @@ test-wheel: setup
 	$(WHEEL_VENV)/bin/python -m pip install -q $(WHEELS)/flexjoint-*.whl
 	$(WHEEL_VENV)/bin/python tests/check_wheel.py
 
+# The chain rows time Pinocchio's ABA in C++ (benches/pinocchio_aba.cpp, against the pin wheel of
+# the test extras): it needs Eigen's headers (Debian: libeigen3-dev) and urdfdom's, which the
+# wheel links but does not ship. Without them run.py times pinocchio.aba from Python and says so.
 bench: setup
+	@test -f /usr/include/eigen3/Eigen/Core || echo "make bench: Eigen's headers are missing (apt-get install libeigen3-dev): Pinocchio's ABA will be timed through its Python binding"
+	@$(PY) -m pip install -q "cmeel-urdfdom-headers==3.0.0"
 	$(PY) benches/run.py
 	$(PY) benches/long_run.py
 
