@@ -238,9 +238,14 @@ def build_pinocchio_aba() -> Path:
     cmd = [cxx, *PINOCCHIO_CXXFLAGS, *defines, f"-I{EIGEN_INCLUDE}", f"-I{prefix / 'include'}", f"-I{urdf_headers}",
            str(ROOT / "benches/pinocchio_aba.cpp"), f"-L{lib}", f"-Wl,-rpath,{lib}", "-lpinocchio_parsers",
            "-lpinocchio_default", "-lurdfdom_model", "-lconsole_bridge", "-ltinyxml2", "-o", str(exe)]
+    stamp = exe.with_suffix(".cmd")  # the command of the last build: rebuilt when it or the source changes
+    source = ROOT / "benches/pinocchio_aba.cpp"
+    if exe.exists() and stamp.exists() and stamp.read_text() == " ".join(cmd) and exe.stat().st_mtime > source.stat().st_mtime:
+        return exe
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"{cxx} failed: {done.stderr.strip()[-3000:]}")
+    stamp.write_text(" ".join(cmd))
     return exe
 
 
@@ -312,8 +317,11 @@ def chain_rows(row, rounds: int) -> dict:
     row("ABA, ours / Pinocchio's", f"{ratio:.2f}x", None, rows_note)
 
     c = rust_bench(str(rounds), "chain", str(CHAIN_SCENARIO))
+    gains = ("the scenario's gains" if c["gains"] != "shared" else
+             f"the scenario's own gains leave its bounds ({c['scenario_diverges']}): timed with every joint "
+             "on the shared [controller.idapbc] gains, the same law and work per period")
     row(f"{n}-joint closed loop, one control period", f"{c['period_ns'] / 1e3:.2f} us", c["period_ns"] * 1e-9,
-        f"target <= 3 us; RK4 (4 ABA) + {n} controllers, metrics only; {c['periods']} periods at Ts = {c['ts']:g} s")
+        f"target <= 3 us; RK4 (4 ABA) + {n} controllers, metrics only; {c['periods']} periods at Ts = {c['ts']:g} s; {gains}")
     row("1-joint chain, one control period", f"{c['one_joint_ns']:.1f} ns", c["one_joint_ns"] * 1e-9,
         f"the flat loop's closed loop as a chain of one joint (Ts = 1e-4 s, 100,000 periods): "
         f"{c['one_joint_over_flat']:.2f}x the flat loop measured in the same rounds ({c['flat_ns']:.1f} ns)")

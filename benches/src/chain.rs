@@ -6,7 +6,10 @@
 //!   (q, q', tau) given by [`state`], the same formula as `benches/pinocchio_aba.cpp`, so that
 //!   Pinocchio's ABA is timed at the same states and its q'' can be compared with ours;
 //! - one control period of the scenario's closed loop (`ChainLoop::run`, metrics only: RK4 with
-//!   the chain's ABA, one controller per joint), the scenario's periods divided out;
+//!   the chain's ABA, one controller per joint), the scenario's periods divided out. A scenario
+//!   whose run leaves its bounds is timed with every joint on the shared IDA-PBC gains (its
+//!   joints' `[joints.controller.idapbc]` tables left out: the same law and work per period),
+//!   and the JSON says so and how the scenario's own run ended;
 //! - one control period of a chain of one joint that is the paper's one-link plant (Table 2,
 //!   proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods) against the flat
 //!   reference loop of the same closed loop (`flat_loop`), measured in the same rounds;
@@ -55,11 +58,46 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// The chain scenario in the TOML file at `path`, read and checked.
-pub fn read(path: &str) -> ChainScenario {
+/// The scenario's TOML table.
+fn table(path: &str) -> toml::Table {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let table: toml::Table = text.parse().unwrap_or_else(|e: toml::de::Error| panic!("{path}: {}", e.message()));
-    read_chain(&TomlView(&table)).unwrap_or_else(|e| panic!("{path}: {e}"))
+    text.parse().unwrap_or_else(|e: toml::de::Error| panic!("{path}: {}", e.message()))
+}
+
+/// The chain scenario of a TOML table, read and checked.
+pub fn read(table: &toml::Table) -> ChainScenario {
+    read_chain(&TomlView(table)).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The table without the joints' own `[joints.controller.idapbc]` tables: every joint with the
+/// shared IDA-PBC gains (the same law, so the same work per period).
+fn shared_gains(table: &toml::Table) -> toml::Table {
+    let mut table = table.clone();
+    if let Some(toml::Value::Array(joints)) = table.get_mut("joints") {
+        for joint in joints {
+            if let Some(toml::Value::Table(controller)) = joint.get_mut("controller") {
+                controller.remove("idapbc");
+            }
+        }
+    }
+    table
+}
+
+/// The scenario's closed loop, and, if it leaves its bounds before its last period, how (then
+/// the loop is the one with the shared gains, [`shared_gains`]).
+fn timed_loop(table: &toml::Table) -> (ChainScenario, ChainLoop, Option<String>) {
+    let scenario = read(table);
+    let closed = closed_loop(&scenario);
+    let outcome = closed.run(&mut Metrics::lanes(closed.window_start, closed.model.ts));
+    match outcome.divergence {
+        None => (scenario, closed, None),
+        Some((joint, d)) => {
+            let why = format!("joints[{joint}].{} = {:.3e} at t = {} s", d.signal, d.value, d.t);
+            let scenario = read(&shared_gains(table));
+            let closed = closed_loop(&scenario);
+            (scenario, closed, Some(why))
+        }
+    }
 }
 
 /// The closed loop of a scenario.
@@ -171,7 +209,8 @@ fn json_list(v: &[f64]) -> String {
 
 pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
     let path = path.unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
-    let scenario = read(&path);
+    let table = table(&path);
+    let scenario = read(&table);
     let chain = scenario.chain;
     let n = chain.n();
     let states = states(n);
@@ -189,7 +228,11 @@ pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
         println!("{{{head}, \"aba_ns\": {:.3}}}", median(t_aba) * 1e9);
         return;
     }
-    let seven = closed_loop(&scenario);
+    let (_, seven, diverged) = timed_loop(&table);
+    let gains = match &diverged {
+        None => "\"gains\": \"the scenario's\"".to_string(),
+        Some(why) => format!("\"gains\": \"shared\", \"scenario_diverges\": {why:?}"),
+    };
     let setup = Setup::proposed_both(1e-4, 100_000);
     let flat = setup.flat();
     let one = one_joint(&setup);
@@ -226,7 +269,7 @@ pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
     let wall = median(walls);
     let period_ns = median(t_period) * 1e9;
     println!(
-        "{{{head}, \"aba_ns\": {:.3}, \"period_ns\": {period_ns:.3}, \"periods\": {}, \"ts\": {:e}, \"one_joint_ns\": {:.3}, \"flat_ns\": {:.3}, \"one_joint_over_flat\": {:.4}, \"batch_runs\": {BATCH_RUNS}, \"batch_threads\": {BATCH_THREADS}, \"batch_rounds\": {batch_rounds}, \"batch_steps\": {batch_steps}, \"batch_wall_s\": {wall:.4}, \"batch_best_wall_s\": {best:.4}, \"batch_steps_per_s\": {:.1}, \"batch_over_one_thread\": {:.3}}}",
+        "{{{head}, {gains}, \"aba_ns\": {:.3}, \"period_ns\": {period_ns:.3}, \"periods\": {}, \"ts\": {:e}, \"one_joint_ns\": {:.3}, \"flat_ns\": {:.3}, \"one_joint_over_flat\": {:.4}, \"batch_runs\": {BATCH_RUNS}, \"batch_threads\": {BATCH_THREADS}, \"batch_rounds\": {batch_rounds}, \"batch_steps\": {batch_steps}, \"batch_wall_s\": {wall:.4}, \"batch_best_wall_s\": {best:.4}, \"batch_steps_per_s\": {:.1}, \"batch_over_one_thread\": {:.3}}}",
         median(t_aba) * 1e9,
         seven.steps,
         seven.model.ts,
