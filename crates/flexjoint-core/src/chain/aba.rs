@@ -1,10 +1,14 @@
 //! Forward dynamics by the articulated-body algorithm (Featherstone 2008, Table 7.1;
-//! T-eq. 67): q'' = M(q)^-1 (tau - C(q, q') q' - g(q)) in O(n), without forming M.
+//! T-eq. 67): q'' = M(q)^-1 (tau - C(q, q') q' - g(q)) in O(n), without forming M. The
+//! articulated inertia passes to the parent by 3x3 blocks ([`Placement::inertia_to_parent`]),
+//! and the joint's subspace (axis, 0) is used as the axis alone.
+//!
+//! [`Placement::inertia_to_parent`]: super::spatial::Placement::inertia_to_parent
 
 use nalgebra::{Matrix6, Vector6};
 
 use super::rnea::base_acceleration;
-use super::spatial::{cross_force, cross_motion};
+use super::spatial::{cross_force, cross_motion, top};
 use super::{Chain, Joints, MAX_JOINTS};
 
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
@@ -28,16 +32,15 @@ pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let mut u_column = [Vector6::zeros(); MAX_JOINTS];
     let (mut d, mut u) = ([1.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
     for i in (0..n).rev() {
-        let s = joints[i].subspace();
-        u_column[i] = inertia[i] * s;
-        d[i] = s.dot(&u_column[i]);
-        u[i] = tau[i] - s.dot(&bias[i]);
+        // S = (axis, 0): I S is the first three columns of I times the axis.
+        let axis = &joints[i].axis;
+        u_column[i] = inertia[i].fixed_columns::<3>(0) * axis;
+        d[i] = axis.dot(&top(&u_column[i]));
+        u[i] = tau[i] - axis.dot(&top(&bias[i]));
         if i > 0 {
             let articulated = inertia[i] - u_column[i] * u_column[i].transpose() / d[i];
             let passed_bias = bias[i] + articulated * velocity_product[i] + u_column[i] * (u[i] / d[i]);
-            let to_child = x[i].motion_matrix();
-            let passed_inertia = to_child.transpose() * articulated * to_child;
-            inertia[i - 1] += passed_inertia;
+            inertia[i - 1] += x[i].inertia_to_parent(&articulated);
             bias[i - 1] += x[i].force_to_parent(&passed_bias);
         }
     }

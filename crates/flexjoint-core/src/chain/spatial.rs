@@ -76,6 +76,26 @@ impl Placement {
         x.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-rt * skew(&self.translation)));
         x
     }
+
+    /// X^T A X with X = [`Placement::motion_matrix`], for a symmetric `a` of the child's frame
+    /// (an articulated inertia): the inertia in the parent's frame, by 3x3 blocks (Featherstone
+    /// 2008, eq. 2.66) rather than two 6x6 products. With A' = diag(R, R) A diag(R, R)^T and
+    /// P = [p]x: [[A11' + P A21' - (A12' + P A22') P, A12' + P A22'], [(A12' + P A22')^T, A22']].
+    #[inline(always)]
+    pub fn inertia_to_parent(&self, a: &Matrix6<f64>) -> Matrix6<f64> {
+        let (r, rt) = (&self.rotation, self.rotation.transpose());
+        let rotated = |row: usize, column: usize| -> Matrix3<f64> { r * a.fixed_view::<3, 3>(row, column) * rt };
+        let (a11, a12, a22) = (rotated(0, 0), rotated(0, 3), rotated(3, 3));
+        let p = skew(&self.translation);
+        let top_right = a12 + p * a22;
+        let top_left = a11 + p * a12.transpose() - top_right * p;
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&top_left);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&top_right);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&top_right.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&a22);
+        out
+    }
 }
 
 /// The spatial inertia at a body's origin of mass `mass` with centre of mass `com` and
@@ -109,6 +129,18 @@ mod tests {
         assert!((x.transpose() * f - p.force_to_parent(&f)).norm() < 1e-14);
         // Power is frame-independent: f_parent . m_parent = f_child . m_child.
         assert!((p.force_to_parent(&f).dot(&m) - f.dot(&p.motion_to_child(&m))).abs() < 1e-13);
+    }
+
+    #[test]
+    fn the_inertia_transform_by_blocks_is_x_transpose_a_x() {
+        let p = placement();
+        let about_com = Matrix3::new(0.2, 0.01, 0.0, 0.01, 0.3, -0.02, 0.0, -0.02, 0.25);
+        let a = body_inertia(2.5, &Vector3::new(0.3, -0.1, 0.4), &about_com);
+        let x = p.motion_matrix();
+        let by_blocks = p.inertia_to_parent(&a);
+        assert!((by_blocks - x.transpose() * a * x).norm() < 1e-13 * a.norm());
+        // Symmetric as an inertia is (to rounding: its blocks are products taken in one order).
+        assert!((by_blocks - by_blocks.transpose()).norm() < 1e-14 * a.norm());
     }
 
     #[test]
