@@ -46,7 +46,6 @@ def simulate(
     """Runs one scenario (nested tables, ``Scenario.to_toml_dict``): ``columns``, ``metrics``,
     ``steps``, ``divergence``."""
 
-@final
 def chain_dynamics(
     robot: dict[str, Any],
     q: Sequence[float],
@@ -69,6 +68,7 @@ def simulate_chain(
 def check_chain(scenario: dict[str, Any]) -> dict[str, Any]:
     """Checks a scenario with ``[[joints]]`` as a run would: ``n``, ``steps``, ``ts``."""
 
+@final
 class CoreController:
     """The fault-safe per-step controller of a scenario (``GuardedController``)."""
 

@@ -86,6 +86,8 @@ class ChainScenario:
         node: Any = self.raw
         match = JOINT_KEY.match(key)
         if match:
+            if int(match.group(1)) >= self.n_joints:
+                raise ScenarioError(f"{key}: there are {self.n_joints} joints (joints[0] ... joints[{self.n_joints - 1}])")
             node, key = self.raw["joints"][int(match.group(1))], match.group(2)
         for part in key.split("."):
             if not isinstance(node, dict) or part not in node:
