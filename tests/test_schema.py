@@ -29,10 +29,28 @@ def leaves(node: dict, prefix: str = ""):
             yield path, value
 
 
+#: The keys of a chain scenario besides the one-link schema's: ``[robot]`` and each joint's own
+#: numbers (docs/scenarios.md, "n joints"); a joint's tables hold the schema's keys.
+ROBOT_KEYS = {"robot.gravity"}
+JOINT_NUMBERS = {"origin_xyz", "origin_rpy", "axis", "mass", "com", "inertia", "K", "D", "B"}
+
+
+def chain_leaves(raw: dict):
+    """``leaves`` of a scenario, with each ``[[joints]]`` table's tables as schema keys."""
+    for key, value in leaves(raw):
+        if key != "joints":
+            yield key, value
+            continue
+        for joint in value:
+            for path, number in leaves(joint):
+                if path not in JOINT_NUMBERS:
+                    yield path, number
+
+
 @pytest.mark.parametrize("path", SHIPPED, ids=lambda p: str(p.relative_to(ROOT / "scenarios")))
 def test_every_key_of_every_shipped_scenario_is_in_the_schema(path):
     raw = tomllib.loads(path.read_text())
-    found = list(leaves(raw))
+    found = [(key, value) for key, value in chain_leaves(raw) if key not in ROBOT_KEYS]
     assert found, "the file sets keys"
     for key, value in found:
         assert key in KEYS, f"{path.name}: {key} is not in the schema"
