@@ -34,9 +34,11 @@ def check_imported_from_the_environment() -> None:
 def check_reproduce(tmp: Path) -> None:
     out = tmp / "paper"
     flexjoint_command("reproduce", "--out", str(out), "--mc-runs", str(MC_RUNS), cwd=tmp)
-    for name in ["REPORT.md", "metrics.json", "robustness.png"] + [f"fig{i}.png" for i in range(3, 9)]:
+    joints = [f"joints_{name}.png" for name in ("two_link", "seven_joint")]
+    for name in ["REPORT.md", "metrics.json", "robustness.png"] + [f"fig{i}.png" for i in range(3, 9)] + joints:
         assert (out / name).is_file(), f"reproduce wrote no {name}"
-    assert "## Robustness" in (out / "REPORT.md").read_text()
+    report = (out / "REPORT.md").read_text()
+    assert "## Robustness" in report and "## Robots with n flexible joints" in report
 
 
 def check_version(tmp: Path) -> None:

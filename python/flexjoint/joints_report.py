@@ -55,7 +55,8 @@ def figures(joints: JointRuns, stage: Path, folder: Path) -> list[Path]:
     for name, runs in joints.runs.items():
         done = {label: r for label, r in runs.items() if not r.diverged}
         scenario = next(iter(runs.values())).scenario
-        plots.joint_errors(done, f"{scenario.description} — e = q - q_d per joint", stage / f"joints_{name}.png")
+        title = f"{name} ({scenario.n_joints} joints, both disturbances): e = q - q_d per joint"
+        plots.joint_errors(done, title, stage / f"joints_{name}.png")
         paths.append(folder / f"joints_{name}.png")
     joints.figures = paths
     return paths
