@@ -47,6 +47,16 @@ def _save(fig, path):
     return fig
 
 
+def _finish_run(fig, axes, result, path):
+    """A run's figure, one column of panels: time axis, the scenario as title, how a run that
+    stopped early ended; saved to ``path`` if given."""
+    axes[-1, 0].set_xlabel("t [s]")
+    axes[0, 0].set_title(result.scenario.description or result.scenario.name, fontsize=9)
+    if result.diverged:
+        axes[0, 0].text(0.02, 0.9, result.message(), transform=axes[0, 0].transAxes, color="red", fontsize=8)
+    return _save(fig, path)
+
+
 def plot_result(result, panels, path=None):
     """One panel per item of ``panels`` against time; an item is a signal name or a tuple of
     names that share a panel (and a unit)."""
@@ -60,11 +70,7 @@ def plot_result(result, panels, path=None):
         ax.set_ylabel(f"{', '.join(names)} [{UNITS[names[0]]}]", fontsize=8)
         ax.legend(loc="upper right", fontsize=8)
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].set_title(result.scenario.description or result.scenario.name, fontsize=9)
-    if result.diverged:
-        axes[0, 0].text(0.02, 0.9, result.message(), transform=axes[0, 0].transAxes, color="red", fontsize=8)
-    return _save(fig, path)
+    return _finish_run(fig, axes, result, path)
 
 
 def plot_joints(result, signals, path=None):
@@ -79,11 +85,7 @@ def plot_joints(result, signals, path=None):
         ax.set_ylabel(f"{signal} [{UNITS[signal]}]", fontsize=8)
         ax.legend(loc="upper right", fontsize=7, ncol=min(result.n_joints, 4))
         ax.grid(alpha=0.3)
-    axes[-1, 0].set_xlabel("t [s]")
-    axes[0, 0].set_title(result.scenario.description or result.scenario.name, fontsize=9)
-    if result.diverged:
-        axes[0, 0].text(0.02, 0.9, result.message(), transform=axes[0, 0].transAxes, color="red", fontsize=8)
-    return _save(fig, path)
+    return _finish_run(fig, axes, result, path)
 
 
 def joint_errors(runs: dict, title: str, path=None):
