@@ -245,3 +245,101 @@ fn a_diverging_joint_stops_the_whole_chain_and_is_named() {
     assert!(outcome.steps < 2000);
     assert!(divergence.value.abs() > 1e-3, "{divergence:?}");
 }
+
+/// Three random joints, each its own gains and nominal model, under the paper's controller.
+fn three_joint_loop(steps: usize) -> (flexjoint_core::chain::closed_loop::ChainLoop, [flexjoint_core::run_spec::RunSpec; 3]) {
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    let mut draw = Draw::new(21);
+    let chain = draw.chain(3);
+    let transmissions = [Transmission { k: 100.0, d: 1.232, b: 0.55 }, Transmission { k: 150.0, d: 1.0, b: 0.4 }, Transmission { k: 80.0, d: 1.5, b: 0.6 }];
+    let m = crba(&chain, &[0.0; 3]);
+    let specs: [_; 3] = core::array::from_fn(|i| {
+        let t = transmissions[i];
+        let mut spec = paper_run(PlantParams { m: m[i][i], mgl: 0.0, k: t.k, d: t.d, b: t.b }, steps);
+        spec.controller.motor = flexjoint_core::control::idapbc::MotorLaw::Paper { kp_prime: -10.0 - i as f64, kd: -5.0, kf: -5.0 };
+        spec
+    });
+    (ChainLoop::new(chain, &transmissions, &specs).unwrap(), specs)
+}
+
+#[test]
+fn the_robot_controller_gives_the_closed_loops_torques_bit_for_bit() {
+    use flexjoint_core::chain::controller::{ChainController, NO_OUTPUT};
+    use flexjoint_core::chain::log::JointsLog;
+    use flexjoint_core::control::guard::{FaultStatus, GuardParams};
+    let steps = 1500;
+    let (closed_loop, specs) = three_joint_loop(steps);
+    let mut log = JointsLog::new(3, steps, 1);
+    assert_eq!(closed_loop.run(&mut log).divergence, None);
+    let (names, columns) = (log.names(), log.into_columns());
+    let column = |name: String| &columns[names.iter().position(|n| *n == name).unwrap()];
+    let pairs: Vec<_> = specs.iter().map(|s| (s.controller, GuardParams::DEFAULT)).collect();
+    let mut controller = ChainController::new(&pairs).unwrap();
+    let mut out = [NO_OUTPUT; 3];
+    for k in 0..steps {
+        let x: [[f64; 4]; 3] = core::array::from_fn(|j| ["q", "dq", "th", "dth"].map(|s| column(format!("{s}[{j}]"))[k]));
+        assert_eq!(controller.step(column("t".into())[k], &x, &mut out), FaultStatus::Ok);
+        for (j, o) in out.iter().enumerate() {
+            assert_eq!(o.out.tau_m.to_bits(), column(format!("tau_m[{j}]"))[k].to_bits(), "joint {j}, period {k}");
+        }
+    }
+}
+
+#[test]
+fn one_joints_bad_measurement_stops_every_joint_until_reset() {
+    use flexjoint_core::chain::controller::{ChainController, RobotFault, NO_OUTPUT};
+    use flexjoint_core::control::guard::{FaultStatus, GuardParams};
+    let (_, specs) = three_joint_loop(10);
+    let pairs: Vec<_> = specs.iter().map(|s| (s.controller, GuardParams::DEFAULT)).collect();
+    let mut controller = ChainController::new(&pairs).unwrap();
+    let mut out = [NO_OUTPUT; 3];
+    let good = [[0.1, 0.0, 0.1, 0.0]; 3];
+    assert_eq!(controller.step(0.0, &good, &mut out), FaultStatus::Ok);
+    assert!(out.iter().all(|o| o.out.tau_m != 0.0), "the step at q_d = 1 rad commands torque");
+    let mut bad = good;
+    bad[1][2] = f64::NAN;
+    assert_eq!(controller.step(1e-3, &bad, &mut out), FaultStatus::BadMeasurement);
+    assert_eq!(controller.fault(), Some(RobotFault { joint: 1, cause: FaultStatus::BadMeasurement }));
+    // The default policy is zero torque, on every joint, and the fault holds.
+    assert!(out.iter().all(|o| o.out.tau_m == 0.0 && o.status == FaultStatus::BadMeasurement));
+    assert_eq!(controller.step(2e-3, &good, &mut out), FaultStatus::Latched);
+    assert!(out.iter().all(|o| o.out.tau_m == 0.0 && o.status == FaultStatus::Latched));
+    controller.reset();
+    assert_eq!(controller.step(5.0, &good, &mut out), FaultStatus::Ok);
+    assert_eq!(controller.fault(), None);
+}
+
+#[test]
+fn a_chain_batchs_rows_are_its_single_runs_and_a_cancelled_batch_completes_none() {
+    use flexjoint_core::batch::Control;
+    use flexjoint_core::chain::batch::{run_chains, ChainRow};
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    let steps = 800;
+    let (base, _) = three_joint_loop(steps);
+    // Runs that differ in their initial state; the last one leaves its bounds.
+    let mut runs: Vec<ChainLoop> = (0..5).map(|r| {
+        let mut run = base;
+        run.x0[0] = Wide::<8>(core::array::from_fn(|j| if j < 3 { 0.01 * r as f64 * (j as f64 - 1.0) } else { 0.0 }));
+        run
+    }).collect();
+    runs[4].model.max_abs = Wide([1e-3; 8]);
+    let mut rows = vec![ChainRow::default(); runs.len()];
+    let control = Control::default();
+    run_chains(&runs[..], &mut rows, &control);
+    assert_eq!(control.done.load(core::sync::atomic::Ordering::Relaxed), runs.len());
+    for (run, row) in runs.iter().zip(&rows) {
+        let mut metrics = flexjoint_core::Metrics::lanes(run.window_start, run.model.ts);
+        let outcome = run.run(&mut metrics);
+        assert!(row.completed);
+        assert_eq!((row.steps, row.divergence), (outcome.steps, outcome.divergence));
+        for joint in 0..3 {
+            assert_eq!(row.metrics[joint].values().map(f64::to_bits), metrics.lane(joint).summary().values().map(f64::to_bits));
+        }
+    }
+    assert!(rows[4].divergence.is_some() && rows[4].steps < steps);
+    let cancelled = Control::default();
+    cancelled.cancel.store(true, core::sync::atomic::Ordering::Relaxed);
+    let mut rows = vec![ChainRow::default(); runs.len()];
+    run_chains(&runs[..], &mut rows, &cancelled);
+    assert!(rows.iter().all(|r| !r.completed));
+}

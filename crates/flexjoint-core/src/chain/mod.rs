@@ -5,7 +5,10 @@
 //! - [`rnea`]: inverse dynamics M q'' + C q' + g (the recursive Newton-Euler algorithm);
 //! - [`crba`]: the joint-space inertia matrix M(q) (the composite-rigid-body algorithm);
 //! - [`aba`]: forward dynamics q'' for given torques (the articulated-body algorithm), which the
-//!   plant integrates.
+//!   plant integrates;
+//! - [`batch`]: many runs of chains on every core;
+//! - [`controller`]: the robot's fault-safe per-step controller, one per joint, for a loop of
+//!   one's own.
 //!
 //! The description is URDF's: each joint's frame sits at `origin` (xyz, rpy) in the previous
 //! joint's frame (the base frame for the first) and turns about `axis` by q_i; the link it moves
@@ -15,7 +18,10 @@
 
 pub mod aba;
 #[cfg(feature = "std")]
+pub mod batch;
+#[cfg(feature = "std")]
 pub mod closed_loop;
+pub mod controller;
 pub mod crba;
 #[cfg(feature = "std")]
 pub mod log;

@@ -199,6 +199,34 @@ impl GuardedController {
         GuardedOutput { out: self.last_good, status: FaultStatus::Ok }
     }
 
+    /// What a step at `t` with measurement `x` would find in its input (checks 1 and 2 of the
+    /// module docs), without stepping: [`FaultStatus::Ok`], `BadTime` or `BadMeasurement`.
+    /// A robot's joints are checked all first, so that one joint's bad input stops every joint
+    /// before any of them steps (`chain::controller`).
+    pub fn check(&self, t: f64, x: &Measurement) -> FaultStatus {
+        if self.fault != FaultStatus::Ok {
+            FaultStatus::Latched
+        } else if !self.time_ok(t) {
+            FaultStatus::BadTime
+        } else if !self.measurement_ok(x) {
+            FaultStatus::BadMeasurement
+        } else {
+            FaultStatus::Ok
+        }
+    }
+
+    /// Latches `cause` found elsewhere (another joint of the robot) and returns the policy's
+    /// torque, as a step that found it would.
+    pub fn latch(&mut self, cause: FaultStatus) -> GuardedOutput {
+        self.fault(cause)
+    }
+
+    /// Latches `cause` found elsewhere after this period's good step: the torque of that step
+    /// stands for this period, and the next step returns the policy's torque.
+    pub fn latch_from_next(&mut self, cause: FaultStatus) {
+        self.fault = cause;
+    }
+
     #[inline(always)]
     fn time_ok(&self, t: f64) -> bool {
         match self.t_prev {

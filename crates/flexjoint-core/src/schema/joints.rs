@@ -12,6 +12,7 @@
 
 use super::read::{read, Node, Tree, Value};
 use super::robot::{self, JOINT_KEYS};
+use crate::chain::controller::ChainController;
 use crate::chain::crba::crba;
 use crate::chain::plant::Transmission;
 use crate::chain::{Chain, MAX_JOINTS};
@@ -19,6 +20,7 @@ use crate::control::ControllerModel;
 use crate::disturbance::SharedSines;
 use crate::plant::PlantParams;
 use super::spec::ScenarioSpec;
+use crate::control::guard::GuardParams;
 use crate::run_spec::RunSpec;
 
 /// Tables a scenario with joints may not have: the joints are its plant.
@@ -34,6 +36,9 @@ pub struct ChainScenario {
     /// Each joint's run: its controller (nominal model, gains, reference), disturbances,
     /// initial state and the shared grid.
     pub joints: Vec<RunSpec>,
+    /// Each joint's checks and limits for its per-step controller (the shared `[safety]`, the
+    /// joint's `actuator.tau_max`).
+    pub guards: Vec<GuardParams>,
 }
 
 /// A table whose keys are `own`'s over `shared`'s: where both hold a table, the two tables
@@ -164,6 +169,7 @@ pub fn read_chain<T: Tree + Clone>(root: &T) -> Result<ChainScenario, String> {
     }
     let m = crba(&chain, &q0);
     check_one_composition(&specs)?;
+    let guards = specs.iter().map(ScenarioSpec::guard_params).collect();
     let joints = specs
         .iter_mut()
         .zip(&transmissions)
@@ -173,5 +179,14 @@ pub fn read_chain<T: Tree + Clone>(root: &T) -> Result<ChainScenario, String> {
             spec.run_spec()
         })
         .collect();
-    Ok(ChainScenario { chain, transmissions, joints })
+    Ok(ChainScenario { chain, transmissions, joints, guards })
+}
+
+impl ChainScenario {
+    /// The robot's per-step controller: each joint's controller behind its checks
+    /// ([`ChainController`]), computing what the scenario's closed loop computes.
+    pub fn controller(&self) -> Result<ChainController, crate::chain::ChainError> {
+        let joints: Vec<_> = self.joints.iter().zip(&self.guards).map(|(spec, guard)| (spec.controller, *guard)).collect();
+        ChainController::new(&joints)
+    }
 }
