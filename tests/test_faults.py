@@ -129,11 +129,12 @@ def test_the_safety_table_reaches_the_core_and_infinite_bounds_are_no_bounds():
         fj.simulate_batch(fj.scenario_from_dict({"sim": {"T": 0.01, "metrics_from": 0.0}}), {"safety.max_q": [1.0, 2.0]})
 
 
-def test_the_python_example_of_docs_deploy_faults_runs(monkeypatch):
+def test_the_python_examples_of_docs_deploy_faults_run(monkeypatch):
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
     text = (root / "docs" / "deploy_faults.md").read_text(encoding="utf-8")
-    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    # The blocks in order, as one program: the robot's example uses the first one's imports.
+    code = "\n".join(block.split("```", 1)[0] for block in text.split("```python\n")[1:])
     monkeypatch.chdir(root)
     exec(compile(code, "docs/deploy_faults.md", "exec"), {})

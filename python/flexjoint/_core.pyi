@@ -12,7 +12,7 @@ import numpy.typing as npt
 __all__ = [
     "simulate", "CoreController", "BatchJob", "schema", "check_scenario", "describe_run", "number_kind", "run_parts",
     "METRIC_NAMES", "LOG_COLUMNS", "Metrics", "DivergenceCheck", "Signal", "Disturbances", "_elementary",
-    "chain_dynamics", "simulate_chain", "check_chain",
+    "chain_dynamics", "simulate_chain", "check_chain", "CoreChainController", "ChainBatchJob",
 ]
 
 def schema() -> dict[str, Any]:
@@ -85,6 +85,48 @@ class CoreController:
         self,
     ) -> dict[str, tuple[list[list[float]], list[float], list[float], float]] | None:
         """The discretised DOB filters ``{"Q": (A, B, C, D), "QGinv": (A, B, C, D)}``, or None."""
+
+@final
+class CoreChainController:
+    """The fault-safe per-step controller of a scenario with ``[[joints]]`` (``ChainController``:
+    one guarded controller per joint, one fault for the robot)."""
+
+    def __new__(cls, scenario: dict[str, Any]) -> CoreChainController: ...
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+    def reset(self) -> None:
+        """Every joint back to its initial state with no fault; the next step is t0."""
+    def step(
+        self, t: float, q: Sequence[float], dq: Sequence[float], th: Sequence[float], dth: Sequence[float]
+    ) -> npt.NDArray[np.float64]:
+        """One period: tau_m per joint [N m], always finite."""
+    def status(self) -> int:
+        """The latched fault's code: 0 ok, 1 bad measurement, 2 bad time, 3 bad signal."""
+    def fault_joint(self) -> int | None:
+        """The joint that caused the latched fault, or None."""
+    def last(self) -> dict[str, Any]:
+        """The last step's signals (one array per signal, a value per joint) and its ``status``."""
+    def dob_filters(
+        self, joint: int
+    ) -> dict[str, tuple[list[list[float]], list[float], list[float], float]] | None:
+        """One joint's discretised DOB filters, or None."""
+
+@final
+class ChainBatchJob:
+    """A checked batch of chain runs (one scenario with ``[[joints]]`` per run), run on all
+    cores with the GIL released."""
+
+    @staticmethod
+    def from_list(scenarios: list[dict[str, Any]]) -> ChainBatchJob: ...
+    def __len__(self) -> int: ...
+    def done(self) -> int:
+        """Runs finished so far."""
+    def cancel(self) -> None:
+        """Asks the running batch to stop; runs not finished come back with ``completed = False``."""
+    def run(self, threads: int = 0) -> dict[str, Any]:
+        """Runs the batch: ``n_joints``, each metric as a (runs, joints) array, steps, completed,
+        ``divergence_joint`` and the divergence columns."""
 
 @final
 class BatchJob:

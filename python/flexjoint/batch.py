@@ -20,6 +20,8 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from . import _core
+from .chain import ChainScenario
+from .chain_batch import chain_job, chain_run_tables, chain_scenario_for, empty_chain_rows, joint_columns
 from .progress import is_callback, progress_bar
 from .names import METRIC_NAMES
 from .scenario import SCHEMA, Scenario, ScenarioError, as_scenario, number_kind
@@ -45,11 +47,16 @@ class BatchResult:
     parameters : list[str]
         The columns that are inputs (override paths, or ``scenario``).
     trajectories : dict[int, SimulationResult]
-        The decimated trajectories of the runs asked for, by run index.
+        The decimated trajectories of the runs asked for, by run index (``ChainResult`` for a
+        robot with n joints).
     interrupted : bool
         True if the batch was stopped (Ctrl-C) before every run finished.
     wall_s : float
         Wall time of the batch [s].
+    n_joints : int
+        0 for one-link runs; for robots with n joints the most joints of a run: each metric is
+        then the columns ``rms_e[0]`` ... ``rms_e[n-1]``, and ``divergence_joint`` names the
+        joint that left its bounds (-1: none).
     """
 
     columns: dict
@@ -57,6 +64,7 @@ class BatchResult:
     trajectories: dict = field(default_factory=dict)
     interrupted: bool = False
     wall_s: float = float("nan")
+    n_joints: int = 0
 
     def __len__(self) -> int:
         return len(self.columns["completed"])
@@ -77,7 +85,11 @@ class BatchResult:
         return int(np.count_nonzero(self.completed))
 
     def metrics(self, index: int) -> dict:
-        """The metrics of run ``index`` as ``SimulationResult.metrics()`` gives them."""
+        """The metrics of run ``index`` as ``SimulationResult.metrics()`` gives them (for a
+        robot with n joints, as ``ChainResult.metrics()``: a list per metric, one per joint)."""
+        if self.n_joints:
+            joints = int(self.columns["n_joints"][index])
+            return {name: [float(self.columns[f"{name}[{j}]"][index]) for j in range(joints)] for name in METRICS}
         return {name: float(self.columns[name][index]) for name in METRICS}
 
     def scenario_steps(self) -> int:
@@ -148,23 +160,38 @@ def _check_builtin(scenario: Scenario, where: str) -> None:
         raise ScenarioError(f"{where}sim.backend = {backend!r}: batches run on the builtin Rust plant only")
 
 
+def _list_job(scenarios: list):
+    """The core job of a list of scenarios: one-link runs, or robots with n joints (not mixed)."""
+    chains = [isinstance(s, ChainScenario) for s in scenarios]
+    if any(chains) and not all(chains):
+        i = chains.index(not chains[0])
+        raise ScenarioError(f"scenarios[{i}]: a batch runs one-link scenarios or scenarios with [[joints]], not both")
+    if all(chains):
+        return chain_job([s.to_toml_dict() for s in scenarios])
+    for i, s in enumerate(scenarios):
+        _check_builtin(s, f"scenarios[{i}]: ")
+    try:
+        return _core.BatchJob.from_list([s.to_toml_dict() for s in scenarios])
+    except ValueError as e:
+        raise ScenarioError(f"scenarios: {e}") from None
+
+
 def _make_job(scenario, overrides):
     """The core job and the input columns for a scenario with overrides, or a list of scenarios."""
     if isinstance(scenario, (list, tuple)):
         if overrides:
             raise ScenarioError("overrides: give either a list of scenarios or one scenario with overrides")
-        scenarios = [as_scenario(s) for s in scenario]
+        scenarios = [as_scenario(s, chains=True) for s in scenario]
         if not scenarios:
             raise ScenarioError("scenarios: the list is empty; a batch needs at least one run")
-        for i, s in enumerate(scenarios):
-            _check_builtin(s, f"scenarios[{i}]: ")
-        try:
-            job = _core.BatchJob.from_list([s.to_toml_dict() for s in scenarios])
-        except ValueError as e:
-            raise ScenarioError(f"scenarios: {e}") from None
         names = np.array([s.name for s in scenarios], dtype=object)
-        return job, {"scenario": names}, scenarios
-    base = as_scenario(scenario)
+        return _list_job(scenarios), {"scenario": names}, scenarios
+    base = as_scenario(scenario, chains=True)
+    if isinstance(base, ChainScenario):
+        if not isinstance(overrides or {}, Mapping):
+            raise TypeError(f"overrides: expected a mapping of parameter paths to arrays, got {type(overrides).__name__}")
+        inputs = _chain_inputs(overrides or {})
+        return chain_job(chain_run_tables(base, inputs)), inputs, base
     _check_builtin(base, "")
     paths, columns = _check_overrides(base, overrides or {})
     try:
@@ -172,6 +199,24 @@ def _make_job(scenario, overrides):
     except ValueError as e:
         raise ScenarioError(str(e)) from None
     return job, dict(zip(paths, columns)), base
+
+
+def _chain_inputs(overrides: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    """The override arrays of a chain batch as float columns of one length (the values are
+    checked by the core, run by run)."""
+    columns, n = {}, None
+    for path, values in overrides.items():
+        array = np.asarray(values)
+        where = f"overrides[{path!r}]"
+        if array.ndim != 1 or array.dtype.kind not in "iuf":
+            raise ScenarioError(f"{where}: expected a 1-D array of numbers (one per run), got shape {array.shape}, dtype {array.dtype}")
+        if n is not None and len(array) != n:
+            raise ScenarioError(f"{where}: {len(array)} values, but {next(iter(overrides))!r} has {n}; every array needs one value per run")
+        n = len(array)
+        columns[path] = np.ascontiguousarray(array.astype(np.float64))
+    if n == 0:
+        raise ScenarioError("overrides: the arrays are empty; a batch needs at least one run")
+    return columns
 
 
 def _run_local(job, threads: int, progress, total: int) -> tuple[dict, bool]:
@@ -235,7 +280,12 @@ def _trajectories(base, overrides, scenarios, indices, decimate) -> dict:
 
     out = {}
     for i in indices:
-        s = scenarios[i] if isinstance(scenarios, list) else scenario_for(base, overrides or {}, i)
+        if isinstance(scenarios, list):
+            s = scenarios[i]
+        elif isinstance(base, ChainScenario):
+            s = chain_scenario_for(base, overrides or {}, i)
+        else:
+            s = scenario_for(base, overrides or {}, i)
         if decimate is not None:
             s = s.with_values({"sim.decimate": int(decimate)})
         out[i] = simulate(s, log=True)
@@ -314,13 +364,18 @@ def simulate_batch(
         rows, interrupted = _run_on_client(client, job, inputs, scenarios, chunk_size, progress, threads)
     else:
         rows, interrupted = _run_local(job, threads or 0, progress, n)
-    _blank_unfinished(rows)
+    n_joints = 0
+    if "n_joints" in rows:  # robots with n joints: the metrics per joint
+        n_joints = int(np.max(rows["n_joints"]))
+        rows = joint_columns(rows)
+    else:
+        _blank_unfinished(rows)
     rows["divergence_signal"] = np.array(rows["divergence_signal"], dtype=object)
     columns = {**inputs, **rows}
     base = scenarios if not isinstance(scenarios, list) else None
     wanted = [int(i) for i in trajectories if rows["completed"][int(i)]]  # not those a Ctrl-C stopped
     traj = _trajectories(base, overrides, scenarios, wanted, decimate)
-    return BatchResult(columns, list(inputs), traj, interrupted, time.perf_counter() - start)
+    return BatchResult(columns, list(inputs), traj, interrupted, time.perf_counter() - start, n_joints)
 
 
 def _blank_unfinished(rows: dict) -> None:
@@ -337,6 +392,15 @@ def _empty_rows(n: int) -> dict:
                 diverged=np.zeros(n, dtype=bool), divergence_t=np.full(n, np.nan),
                 divergence_value=np.full(n, np.nan), divergence_signal=[""] * n)
     return rows
+
+
+def _empty_part(scenarios, a: int, b: int) -> dict:
+    """The rows of runs a..b that a Ctrl-C kept from running, shaped as the job's rows."""
+    first = scenarios[0] if isinstance(scenarios, list) else scenarios
+    if isinstance(first, ChainScenario):
+        joints = max(s.n_joints for s in scenarios) if isinstance(scenarios, list) else first.n_joints
+        return empty_chain_rows(b - a, joints)
+    return _empty_rows(b - a)
 
 
 def _run_chunk(scenario, overrides, threads):
@@ -385,7 +449,7 @@ def _run_on_client(client, job, inputs, scenarios, chunk_size, progress, threads
     finally:
         if bar is not None:
             bar.close()
-    parts = [results.get(a) or _empty_rows(b - a) for a, b in bounds]
+    parts = [results.get(a) or _empty_part(scenarios, a, b) for a, b in bounds]
     rows = {}
     for name in parts[0]:
         if name == "divergence_signal":

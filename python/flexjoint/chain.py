@@ -28,6 +28,59 @@ __all__ = ["ChainResult", "ChainScenario", "JOINT_SIGNAL", "is_chain", "one_link
 JOINT_SIGNAL = re.compile(r"^(\w+)\[(\d+)\]$")
 #: A key of one joint's table: ``joints[1].controller.ismc.d_max``.
 JOINT_KEY = re.compile(r"^joints\[(\d+)\]\.(.+)$")
+#: One step of a key's path: a table or key, or a signal's term (``tau_f[0]``).
+PATH_PART = re.compile(r"^(\w+)(?:\[(\d+)\])?$")
+
+
+def _tables_of(raw: dict, key: str) -> tuple[dict, list[str]]:
+    """The table a key starts in (the scenario's, or its joint's) and the steps of its path."""
+    match = JOINT_KEY.match(key)
+    node, path = raw, key
+    if match:
+        joints = raw.get("joints", [])
+        if int(match.group(1)) >= len(joints):
+            raise ScenarioError(f"{key}: there are {len(joints)} joints (joints[0] ... joints[{len(joints) - 1}])")
+        node, path = joints[int(match.group(1))], match.group(2)
+    return node, path.split(".")
+
+
+def _step(node: Any, part: str, key: str, create: bool) -> Any:
+    """The child ``part`` of ``node`` (a table, or a term of a signal's list); None if absent
+    (tables are made where ``create``; a term must exist)."""
+    match = PATH_PART.match(part)
+    if match is None or not isinstance(node, dict):
+        raise ScenarioError(f"{key}: {part!r} is not a table or a key of this scenario")
+    name, index = match.group(1), match.group(2)
+    if index is None:
+        return node.setdefault(name, {}) if create else node.get(name)
+    terms = node.get(name)
+    if not isinstance(terms, list) or int(index) >= len(terms):
+        if create:
+            count = len(terms) if isinstance(terms, list) else 0
+            raise ScenarioError(f"{key}: {name} has {count} terms here; a key can set a number of a term the scenario has")
+        return None
+    return terms[int(index)]
+
+
+def get_key(raw: dict, key: str) -> Any:
+    """The value of a dotted key (``sim.T``, ``joints[1].K``, ``disturbance.tau_f[0].amplitude``)
+    in a chain's tables; None if they leave it to its default."""
+    node, parts = _tables_of(raw, key)
+    for part in parts:
+        node = _step(node, part, key, create=False)
+        if node is None:
+            return None
+    return node
+
+
+def set_key(raw: dict, key: str, value: Any) -> None:
+    """Sets a dotted key (as :func:`get_key` reads it) in a chain's tables, making its tables."""
+    node, parts = _tables_of(raw, key)
+    for part in parts[:-1]:
+        node = _step(node, part, key, create=True)
+    if not isinstance(node, dict) or PATH_PART.match(parts[-1]) is None:
+        raise ScenarioError(f"{key}: not a key of this scenario")
+    node[parts[-1]] = value
 
 
 def one_link(scenario, what: str) -> None:
@@ -35,7 +88,8 @@ def one_link(scenario, what: str) -> None:
     one-link scenarios only, for now."""
     if isinstance(scenario, ChainScenario):
         raise ScenarioError(f"{scenario.path or scenario.name}: {what} takes one-link scenarios; a scenario with "
-                            "[[joints]] runs with flexjoint.simulate (flexjoint simulate, reproduce) only, for now")
+                            "[[joints]] runs with flexjoint.simulate, simulate_batch, montecarlo and Controller "
+                            "(flexjoint simulate, montecarlo, reproduce), for now")
 
 
 def is_chain(raw: dict) -> bool:
@@ -81,19 +135,14 @@ class ChainScenario:
         return self.raw.get("description", "")
 
     def get(self, key: str) -> Any:
-        """A value the file sets, by dotted path (``sim.T``, ``joints[1].K``); None if the file
-        leaves it to its default."""
-        node: Any = self.raw
-        match = JOINT_KEY.match(key)
-        if match:
-            if int(match.group(1)) >= self.n_joints:
-                raise ScenarioError(f"{key}: there are {self.n_joints} joints (joints[0] ... joints[{self.n_joints - 1}])")
-            node, key = self.raw["joints"][int(match.group(1))], match.group(2)
-        for part in key.split("."):
-            if not isinstance(node, dict) or part not in node:
-                return None
-            node = node[part]
-        return node
+        """A value the file sets, by dotted path (``sim.T``, ``joints[1].K``,
+        ``joints[0].disturbance.tau_f[0].amplitude``); None if the file leaves it to its default."""
+        try:
+            return get_key(self.raw, key)
+        except ScenarioError:
+            if JOINT_KEY.match(key):
+                raise
+            return None
 
     def with_values(self, values: dict[str, Any]) -> "ChainScenario":
         """A copy with some keys set, checked again: a shared key by its dotted path
@@ -101,17 +150,7 @@ class ChainScenario:
         joint's key is ``joints[i].`` and the path in its table (``joints[1].controller.ismc.d_max``)."""
         raw = copy.deepcopy(self.raw)
         for key, value in values.items():
-            node, path = raw, key
-            match = JOINT_KEY.match(key)
-            if match:
-                index = int(match.group(1))
-                if index >= len(raw["joints"]):
-                    raise ScenarioError(f"{key}: there are {len(raw['joints'])} joints (joints[0] ... joints[{len(raw['joints']) - 1}])")
-                node, path = raw["joints"][index], match.group(2)
-            *tables, name = path.split(".")
-            for part in tables:
-                node = node.setdefault(part, {})
-            node[name] = value
+            set_key(raw, key, value)
         return ChainScenario.from_dict(raw, self.path)
 
     def to_toml_dict(self) -> dict:

@@ -13,6 +13,7 @@ from typing import Any, overload
 import numpy as np
 
 from . import _core
+from .chain import ChainScenario
 from .scenario import Scenario, ScenarioError, as_scenario
 
 
@@ -66,6 +67,12 @@ class Controller:
     >>> ctrl.status
     <FaultStatus.OK: 0>
     """
+
+    def __new__(cls, scenario: Scenario | ChainScenario | str | Path):
+        # A robot with n joints gets the ChainController (same calls, one value per joint).
+        if cls is Controller and isinstance(as_scenario(scenario, chains=True), ChainScenario):
+            return super().__new__(ChainController)
+        return super().__new__(cls)
 
     def __init__(self, scenario: Scenario | str | Path):
         self.scenario = as_scenario(scenario)
@@ -133,3 +140,92 @@ class Controller:
     def dob_filters(self) -> dict | None:
         """The discretised DOB filters ``{"Q": (A, B, C, D), "QGinv": (A, B, C, D)}``."""
         return self._core.dob_filters()
+
+
+def _joint_values(name: str, value: Any, n: int) -> np.ndarray:
+    """``value`` as n floats (a sequence or an array of real numbers, one per joint); a
+    TypeError naming ``name`` otherwise. Strings and bools are refused, never converted."""
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+        raise TypeError(f"Controller.step: {name} must be a sequence of {n} real numbers (one per joint), "
+                        f"got {type(value).__name__} {value!r}")
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"Controller.step: {name} must hold real numbers, got dtype {array.dtype}")
+    if array.shape != (n,):
+        raise TypeError(f"Controller.step: {name} must hold {n} numbers (one per joint), got shape {array.shape}")
+    return array.astype(np.float64)
+
+
+class ChainController(Controller):
+    """The controller of a robot with n joints (a scenario with ``[[joints]]``), one period per
+    call: one composite controller per joint, with that joint's gains and nominal model
+    (docs/theory.md, "n joints"). ``flexjoint.Controller`` of a chain scenario returns one.
+
+    Call :meth:`step` every ``Ts`` seconds with the measured joints; apply the returned motor
+    torques (one per joint) with a zero-order hold. The simulated chain uses the same code, so
+    both give the same torques for the same measurements.
+
+    A fault is the robot's (docs/deploy_faults.md): the first joint with a bad time or
+    measurement stops every joint, before any steps; all return their ``safety.policy``
+    torque until :meth:`reset`. :attr:`status` says why and :attr:`fault_joint` which joint.
+
+    Examples
+    --------
+    >>> ctrl = flexjoint.Controller(flexjoint.load_scenario("scenarios/n_joints/two_link.toml"))
+    >>> tau_m = ctrl.step(0.0, q=[0.0, 0.0], dq=[0.0, 0.0], th=[0.0, 0.0], dth=[0.0, 0.0])
+    >>> tau_m.shape
+    (2,)
+    """
+
+    def __init__(self, scenario: ChainScenario | str | Path):
+        scenario = as_scenario(scenario, chains=True)
+        if not isinstance(scenario, ChainScenario):
+            raise ScenarioError(f"{scenario.name}: ChainController takes a scenario with [[joints]]; use Controller")
+        self.scenario = scenario
+        try:
+            self._core = _core.CoreChainController(scenario.raw)
+        except ValueError as e:
+            raise ScenarioError(str(e)) from None
+
+    @property
+    def Ts(self) -> float:
+        """Sample period [s]."""
+        return self.scenario.ts
+
+    @property
+    def n_joints(self) -> int:
+        return self.scenario.n_joints
+
+    def step(self, t, q=None, dq=None, th=None, dth=None, *, x=None) -> np.ndarray:  # type: ignore[override]
+        """Motor torques tau_m [N m], one per joint, for the measurement at time ``t`` [s];
+        always finite.
+
+        Takes ``step(t, q, dq, th, dth)`` with one value per joint in each, or ``step(t, x)``
+        with ``x`` of shape (4, n): the rows q, dq, th, dth (also as ``x=``). A fault
+        (:attr:`status`) returns every joint's ``safety.policy`` torque.
+        """
+        t = _real("t", t)
+        n = self.n_joints
+        if x is None and dq is None and th is None and dth is None and q is not None:
+            x = q
+        elif x is not None and q is not None:
+            raise TypeError("Controller.step: give either q, dq, th, dth or x, not both")
+        if x is not None:
+            if isinstance(x, (str, bytes)) or not hasattr(x, "__len__") or len(x) != 4:
+                raise TypeError(f"Controller.step: x must hold 4 rows (q, dq, th, dth) of {n} numbers each")
+            rows = [_joint_values(f"x[{i}]", row, n) for i, row in enumerate(x)]
+        else:
+            missing = [name for name, v in zip(_STATE_ARGS, (q, dq, th, dth)) if v is None]
+            if missing:
+                raise TypeError(f"Controller.step: missing {', '.join(missing)}")
+            rows = [_joint_values(name, v, n) for name, v in zip(_STATE_ARGS, (q, dq, th, dth))]
+        return self._core.step(t, *rows)
+
+    @property
+    def fault_joint(self) -> int | None:
+        """The joint whose input or signal caused the latched fault, or None."""
+        return self._core.fault_joint()
+
+    def dob_filters(self, joint: int = 0) -> dict | None:  # type: ignore[override]
+        """One joint's discretised DOB filters ``{"Q": (A, B, C, D), "QGinv": (A, B, C, D)}``."""
+        return self._core.dob_filters(joint)

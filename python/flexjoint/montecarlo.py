@@ -6,6 +6,11 @@ N truncated at 4 standard deviations so that a physical parameter keeps its sign
 its values from its own generator, seeded by (seed, i), so any run can be rebuilt alone; the
 worst runs are written out as complete scenario files that ``flexjoint simulate`` replays
 exactly. Memory grows with N by one row of metrics per run.
+
+A robot with n joints (a scenario with ``[[joints]]``) varies any number its file sets, shared
+or a joint's (``joints[1].K``, ``joints[3].mass``, ``controller.dob.cutoff``); each joint's
+controller keeps its nominal model. A run's RMS error and peak torque are those of its worst
+joint, and it meets the bound when every joint does.
 """
 
 from __future__ import annotations
@@ -16,26 +21,51 @@ from pathlib import Path
 import numpy as np
 
 from .batch import BatchResult, scenario_for, simulate_batch
-from .chain import one_link
-from .scenario import Scenario, ScenarioError, number_value
+from .chain import JOINT_KEY, ChainScenario
+from .chain_batch import chain_scenario_for
+from .scenario import SCHEMA, Scenario, ScenarioError, number_value, vary_tables
 
 #: Truncation of the normal distribution, in standard deviations.
 NORMAL_CLIP = 4.0
 PERCENTILES = (5, 50, 95, 99)
 
 
-def nominal_value(scenario: Scenario, key: str) -> float:
+def nominal_value(scenario: Scenario | ChainScenario, key: str, where: str = "") -> float:
     """The scenario's value of a parameter path (a scenario key or a signal term's number);
-    validation has checked every ``montecarlo.vary`` key."""
-    return number_value(scenario.data, key)
+    validation has checked every ``montecarlo.vary`` key of a one-link scenario. A chain's key
+    must be a real number its file sets (a joint's key: in its table or the shared ones)."""
+    if not isinstance(scenario, ChainScenario):
+        return number_value(scenario.data, key)
+    value = scenario.get(key)
+    joint_key = JOINT_KEY.match(key)
+    if value is None and joint_key:  # a joint's key the joint leaves to the shared tables
+        value = scenario.get(joint_key.group(2))
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where}: not a number this scenario's file sets (got {value!r}); "
+                            "a robot's Monte Carlo varies the numbers its file gives")
+    return float(value)
 
 
-def draw(scenario: Scenario, n: int, seed: int) -> dict[str, np.ndarray]:
+def setting(scenario: Scenario | ChainScenario, name: str):
+    """``montecarlo.<name>``: the scenario's value, or the schema's default."""
+    value = scenario.get(f"montecarlo.{name}")
+    return SCHEMA["montecarlo"][name].default if value is None else value
+
+
+def vary_entries(scenario: Scenario | ChainScenario) -> list[dict]:
+    """The ``montecarlo.vary`` tables, checked."""
+    if isinstance(scenario, ChainScenario):
+        return vary_tables("montecarlo.vary", scenario.raw.get("montecarlo", {}).get("vary", []))
+    return scenario.data["montecarlo"]["vary"]
+
+
+def draw(scenario: Scenario | ChainScenario, n: int, seed: int) -> dict[str, np.ndarray]:
     """Per-run values of every varied parameter: run i uses ``default_rng([seed, i])``."""
-    vary = scenario.data["montecarlo"]["vary"]
+    vary = vary_entries(scenario)
     if not vary:
         raise ScenarioError("montecarlo.vary: empty; declare at least one parameter to vary")
-    nominal = np.array([nominal_value(scenario, v["key"]) for v in vary])
+    nominal = np.array([nominal_value(scenario, v["key"], f"montecarlo.vary[{i}].key = {v['key']!r}")
+                        for i, v in enumerate(vary)])
     fraction = np.array([v["fraction"] for v in vary])
     normal = np.array([v["dist"] == "normal" for v in vary])
     values = np.empty((n, len(vary)))
@@ -60,13 +90,20 @@ class MonteCarloResult:
     def n(self) -> int:
         return len(self.batch)
 
+    def per_run(self, metric: str) -> np.ndarray:
+        """A metric of every run; for a robot with n joints, its worst joint's (the largest)."""
+        if not self.batch.n_joints:
+            return self.batch[metric]
+        joints = np.column_stack([self.batch[f"{metric}[{j}]"] for j in range(self.batch.n_joints)])
+        return np.max(joints, axis=1)
+
     def summary(self) -> dict:
         """Share of runs that stay bounded and meet the error bound, percentiles of RMS e and
-        peak |tau_m| over the bounded runs."""
+        peak |tau_m| over the bounded runs (a robot's: of each run's worst joint)."""
         done = self.batch.completed
         bounded = done & ~self.batch["diverged"]
-        bound = self.scenario.get("montecarlo.error_bound")
-        rms, peak = self.batch["rms_e"][bounded], self.batch["peak_tau_m"][bounded]
+        bound = setting(self.scenario, "error_bound")
+        rms, peak = self.per_run("rms_e")[bounded], self.per_run("peak_tau_m")[bounded]
         pct = lambda x: {f"p{p}": float(np.percentile(x, p)) if len(x) else float("nan") for p in PERCENTILES}
         return {
             "runs": int(done.sum()), "bounded": float(bounded.sum() / max(done.sum(), 1)),
@@ -76,19 +113,20 @@ class MonteCarloResult:
 
     def worst(self, count: int | None = None) -> list[int]:
         """Run indices, worst first: diverged runs, then the largest RMS error."""
-        count = self.scenario.get("montecarlo.worst") if count is None else count
+        count = setting(self.scenario, "worst") if count is None else count
         done = np.flatnonzero(self.batch.completed)
-        key = np.where(self.batch["diverged"][done], np.inf, self.batch["rms_e"][done])
+        key = np.where(self.batch["diverged"][done], np.inf, self.per_run("rms_e")[done])
         return [int(i) for i in done[np.argsort(-key, kind="stable")][:count]]
 
-    def run_scenario(self, index: int) -> Scenario:
+    def run_scenario(self, index: int) -> Scenario | ChainScenario:
         """The complete scenario of run ``index`` (the drawn values in place)."""
+        if isinstance(self.scenario, ChainScenario):
+            return chain_scenario_for(self.scenario, self.draws, index)
         return scenario_for(self.scenario, self.draws, index)
 
 
-def montecarlo(scenario: Scenario, n: int, seed: int, progress=None, client=None) -> MonteCarloResult:
+def montecarlo(scenario: Scenario | ChainScenario, n: int, seed: int, progress=None, client=None) -> MonteCarloResult:
     """Runs ``n`` draws of the scenario's ``[montecarlo]`` declaration on the batch engine."""
-    one_link(scenario, "flexjoint.montecarlo")
     if not isinstance(n, int) or isinstance(n, bool) or n < 1:
         raise ScenarioError(f"--n = {n!r}: allowed values are integers >= 1")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
@@ -110,6 +148,10 @@ def summary_markdown(results: dict[str, MonteCarloResult]) -> str:
     return "\n".join(lines)
 
 
+def first_of(results: dict[str, MonteCarloResult]) -> MonteCarloResult:
+    return next(iter(results.values()))
+
+
 def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     """Histograms of RMS e and peak |tau_m| of the bounded runs, one colour per study."""
     from .plots import new_figure
@@ -118,15 +160,16 @@ def histogram(results: dict[str, MonteCarloResult], path: Path) -> Path:
     left, right = fig.subplots(1, 2)
     for name, r in results.items():
         ok = r.batch.completed & ~r.batch["diverged"]
-        left.hist(r.batch["rms_e"][ok], bins=40, alpha=0.6, label=name)
-        right.hist(r.batch["peak_tau_m"][ok], bins=40, alpha=0.6, label=name)
-    left.set_xlabel("RMS e over the window [rad]")
-    right.set_xlabel("peak |tau_m| [N m]")
+        left.hist(r.per_run("rms_e")[ok], bins=40, alpha=0.6, label=name)
+        right.hist(r.per_run("peak_tau_m")[ok], bins=40, alpha=0.6, label=name)
+    joints = " (worst joint)" if first_of(results).batch.n_joints else ""
+    left.set_xlabel(f"RMS e over the window{joints} [rad]")
+    right.set_xlabel(f"peak |tau_m|{joints} [N m]")
     for ax in (left, right):
         ax.set_ylabel("runs")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    first = next(iter(results.values()))
+    first = first_of(results)
     fig.suptitle(f"Monte Carlo, N = {first.n}, seed {first.seed}", fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -131,7 +131,7 @@ def _vary_entry(where: str, entry: Any) -> dict:
     return {"key": key, "dist": dist, "fraction": float(fraction)}
 
 
-def _vary(path: str, value: Any) -> list[dict]:
+def vary_tables(path: str, value: Any) -> list[dict]:
     if not isinstance(value, list):
         raise ScenarioError(f"{path}: expected a list of tables like {_VARY_TABLE}")
     out = [_vary_entry(f"{path}[{i}]", v) for i, v in enumerate(value)]
@@ -167,7 +167,7 @@ def _filled(table: str, given: dict) -> dict:
         if spec.kind == "signal":
             out[key] = _terms(value, "step" if where == "reference.q_d" else "constant")
         elif spec.kind == "vary":
-            out[key] = _vary(where, value)
+            out[key] = vary_tables(where, value)
         else:
             out[key] = None if value is None else _plain(spec.kind, value)
     return out

@@ -135,15 +135,27 @@ pub fn simulate_chain<'py>(
 
 /// Checks a scenario with `[[joints]]` as a run would (the robot, every joint's tables, the
 /// composition the joints share) without running it. Returns {"n": joints, "steps": periods,
-/// "ts": Ts}; raises ValueError naming the key (and the joint) otherwise.
+/// "ts": Ts, "models": each joint's nominal model {"M", "mgl", "K", "D", "B"} as its
+/// controller has it}; raises ValueError naming the key (and the joint) otherwise.
 #[pyfunction]
 pub fn check_chain<'py>(py: Python<'py>, scenario: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let closed_loop = chain_loop(scenario)?;
+        let read = schema_joints::read_chain(&Dict(scenario.clone())).map_err(PyValueError::new_err)?;
+        let closed_loop = ChainLoop::new(read.chain, &read.transmissions, &read.joints).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let out = PyDict::new(py);
         out.set_item("n", closed_loop.n())?;
         out.set_item("steps", closed_loop.steps)?;
         out.set_item("ts", closed_loop.model.ts)?;
+        let models = PyList::empty(py);
+        for spec in &read.joints {
+            let m = spec.controller.model;
+            let model = PyDict::new(py);
+            for (name, value) in [("M", m.m), ("mgl", m.mgl), ("K", m.k), ("D", m.d), ("B", m.b)] {
+                model.set_item(name, value)?;
+            }
+            models.append(model)?;
+        }
+        out.set_item("models", models)?;
         Ok(out)
     })
 }

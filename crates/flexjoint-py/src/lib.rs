@@ -5,6 +5,8 @@
 
 mod batch;
 mod chain;
+mod chain_batch;
+mod chain_controller;
 mod elementary;
 mod metrics;
 mod spec;
@@ -200,16 +202,22 @@ impl CoreController {
 
     /// The discretised DOB filters as {"Q": (A, B, C, D), "QGinv": (A, B, C, D)}, or None.
     fn dob_filters<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
-        let Some(dob) = self.controller.controller().dob() else { return Ok(None) };
-        let (q, q_gn_inv) = dob.filters();
-        let d = PyDict::new(py);
-        for (name, f) in [("Q", q), ("QGinv", q_gn_inv)] {
-            let n = f.n;
-            let a: Vec<Vec<f64>> = (0..n).map(|i| f.a[i][..n].to_vec()).collect();
-            d.set_item(name, (a, f.b[..n].to_vec(), f.c[..n].to_vec(), f.d))?;
-        }
-        Ok(Some(d))
+        dob_filters_dict(py, self.controller.controller())
     }
+}
+
+/// A controller's discretised DOB filters as {"Q": (A, B, C, D), "QGinv": (A, B, C, D)}, or
+/// None without a DOB.
+pub(crate) fn dob_filters_dict<'py>(py: Python<'py>, controller: &Controller) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let Some(dob) = controller.dob() else { return Ok(None) };
+    let (q, q_gn_inv) = dob.filters();
+    let d = PyDict::new(py);
+    for (name, f) in [("Q", q), ("QGinv", q_gn_inv)] {
+        let n = f.n;
+        let a: Vec<Vec<f64>> = (0..n).map(|i| f.a[i][..n].to_vec()).collect();
+        d.set_item(name, (a, f.b[..n].to_vec(), f.c[..n].to_vec(), f.d))?;
+    }
+    Ok(Some(d))
 }
 
 #[pymodule]
@@ -221,6 +229,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_class::<CoreController>()?;
     m.add_class::<batch::BatchJob>()?;
+    m.add_class::<chain_batch::ChainBatchJob>()?;
+    m.add_class::<chain_controller::CoreChainController>()?;
     m.add_function(wrap_pyfunction!(elementary::elementary, m)?)?;
     m.add_function(wrap_pyfunction!(chain::chain_dynamics, m)?)?;
     m.add_function(wrap_pyfunction!(chain::simulate_chain, m)?)?;

@@ -37,7 +37,7 @@ def run(args) -> int:
     summary = result.summary()
     with staged(out) as stage:
         worst = [out / p.relative_to(stage) for p in write_worst(result, stage / "worst")]
-        summary["worst_runs"] = [{"run": i, "rms_e": float(result.batch["rms_e"][i]),
+        summary["worst_runs"] = [{"run": i, "rms_e": float(result.per_run("rms_e")[i]),
                                   "diverged": bool(result.batch["diverged"][i]), "scenario": str(p)}
                                  for i, p in zip(result.worst(), worst)]
         summary["seed"] = args.seed
