@@ -106,3 +106,21 @@ def test_a_monte_carlo_key_the_file_does_not_set_is_refused(two_link):
     study = two_link.with_values({"montecarlo.vary": [{"key": "joints[0].actuator.tau_max", "dist": "uniform", "fraction": 0.1}]})
     with pytest.raises(ScenarioError, match=r"montecarlo.vary\[0\].key = 'joints\[0\].actuator.tau_max': not a number this scenario's file sets"):
         montecarlo(study, 2, seed=0)
+
+
+def test_the_montecarlo_command_writes_a_robots_worst_runs_that_replay(two_link, tmp_path):
+    import json
+
+    import tomli_w
+
+    from flexjoint.cli import main
+
+    raw = two_link.to_toml_dict()
+    raw["montecarlo"] = {"vary": [{"key": "joints[1].B", "dist": "uniform", "fraction": 0.3}], "worst": 1}
+    path = tmp_path / "arm.toml"
+    path.write_text(tomli_w.dumps(raw))
+    assert main(["montecarlo", str(path), "--n", "4", "--out", str(tmp_path / "out")]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    (worst,) = summary["worst_runs"]
+    replay = flexjoint.simulate(flexjoint.load_scenario(worst["scenario"]), log=False).metrics()
+    assert max(replay["rms_e"]) == worst["rms_e"]
