@@ -26,7 +26,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .chain import one_link
+from .chain import ChainScenario
 from .scenario import Scenario, ScenarioError
 
 INPUTS = ["q_d", "tau_f", "tau_ext"]
@@ -587,12 +587,14 @@ def _margins(loop: control.StateSpace) -> dict:
             "w_sm": float(w_sm)}
 
 
-def analyze(scenario: Scenario) -> Analysis:
+def analyze(scenario: Scenario | ChainScenario):
     """Linearises ``scenario`` and computes poles, margins and disturbance gains; simulates nothing.
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : Scenario or ChainScenario
+        A robot with n joints gives a :class:`flexjoint.chain_analysis.ChainAnalysis` (MIMO
+        margins, gains between every joint's disturbances and errors).
 
     Returns
     -------
@@ -600,7 +602,10 @@ def analyze(scenario: Scenario) -> Analysis:
         ``stable`` (continuous model) and ``discrete_stable`` (sampled-data model at Ts) say
         whether the linearised closed loop is asymptotically stable.
     """
-    one_link(scenario, "flexjoint.analyze")
+    if isinstance(scenario, ChainScenario):
+        from .chain_analysis import analyze_chain
+
+        return analyze_chain(scenario)
     rest = equilibrium(scenario)
     sys = linearize(scenario)
     poles = np.linalg.eigvals(np.asarray(sys.A))

@@ -15,6 +15,7 @@ import numpy as np
 
 from ..analysis import analyze, bode_plots, has_sine_disturbance
 from ..api import simulate
+from ..chain import ChainScenario
 from ..files import staged
 from ._inputs import add_set_argument, assignments, check_out_folder, scenario_argument
 
@@ -30,17 +31,52 @@ def add_arguments(parser):
 
 def steady_amplitude(result, omega: float, t_from: float) -> float:
     """Amplitude of the sinusoid at ``omega`` in e(t) for t >= t_from, by least squares [rad]."""
-    t = result["t"]
+    return fitted_amplitude(result["t"], result.e, omega, t_from)
+
+
+def fitted_amplitude(t: np.ndarray, e: np.ndarray, omega: float, t_from: float) -> float:
+    """Amplitude of the sinusoid at ``omega`` in e(t) for t >= t_from, by least squares [rad]."""
     keep = t >= t_from
-    tt, e = t[keep], result.e[keep]
+    tt, e = t[keep], e[keep]
     basis = np.column_stack([np.sin(omega * tt), np.cos(omega * tt), np.ones_like(tt)])
     coef, *_ = np.linalg.lstsq(basis, e, rcond=None)
     return float(np.hypot(coef[0], coef[1]))
 
 
+def run_chain(scenario, out: Path, compare: bool) -> int:
+    """A robot with n joints: the MIMO report, its plot, and with ``compare`` each joint's
+    steady amplitude of e (ISMC off) against the linear prediction."""
+    from ..chain_analysis import analyze_chain, chain_bode_plots, sine_phasors
+
+    a = analyze_chain(scenario)
+    for line in a.lines():
+        print(line)
+    png = out / f"{scenario.name}_bode.png"
+    with staged(out) as stage:
+        chain_bode_plots(a, stage / png.name)
+    print(f"wrote {png}")
+    if not (a.stable and a.discrete_stable):
+        print(f"{scenario.name}: the linearised closed loop is UNSTABLE; nothing simulated")
+        return 1
+    if compare:
+        omegas = sorted(sine_phasors(scenario))
+        if len(omegas) != 1:
+            print(f"--simulate compares one disturbance frequency; this scenario has {omegas or 'none'}")
+            return 0
+        result = simulate(scenario.with_values({"controller.ismc.enabled": False})).check()
+        t_end = float(result["t"][-1])
+        for j in range(scenario.n_joints):
+            measured = fitted_amplitude(result["t"], result.e(j), omegas[0], t_end / 2)
+            print(f"joint {j}: nonlinear simulation, ISMC off, t >= {t_end / 2:g} s: amplitude of e = {measured:.5g} rad; "
+                  f"linear prediction {a.predicted_amplitude[j]:.5g} rad (ratio {measured / a.predicted_amplitude[j]:.4f})")
+    return 0
+
+
 def run(args) -> int:
     scenario = scenario_argument(args.scenario, assignments(args.assignments))
     out = check_out_folder(args.out or Path("results") / scenario.name)
+    if isinstance(scenario, ChainScenario):
+        return run_chain(scenario, out, args.simulate)
     a = analyze(scenario)
     for line in a.lines():
         print(line)
