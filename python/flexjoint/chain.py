@@ -88,8 +88,8 @@ def one_link(scenario, what: str) -> None:
     one-link scenarios only, for now."""
     if isinstance(scenario, ChainScenario):
         raise ScenarioError(f"{scenario.path or scenario.name}: {what} takes one-link scenarios; a scenario with "
-                            "[[joints]] runs with flexjoint.simulate, simulate_batch, montecarlo and Controller "
-                            "(flexjoint simulate, montecarlo, reproduce), for now")
+                            "[[joints]] runs with flexjoint.simulate, simulate_batch, montecarlo, analyze and Controller "
+                            "(flexjoint simulate, montecarlo, analyze, reproduce), for now")
 
 
 def is_chain(raw: dict) -> bool:
