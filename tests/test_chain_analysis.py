@@ -12,7 +12,7 @@ import flexjoint
 from flexjoint import _core
 from flexjoint.analysis import analyze, gain, linearize
 from flexjoint.chain import ChainScenario
-from flexjoint.chain_analysis import (ChainAnalysis, dynamics_at, frequency_response, block, joint_scenario,
+from flexjoint.chain_analysis import (ChainAnalysis, dynamics_at, frequency_response, block, joint_one_link,
                                       linear_plant, linearize_chain)
 from flexjoint.cli import main
 from flexjoint.commands.analyze import fitted_amplitude
@@ -86,7 +86,7 @@ def test_the_linear_plant_is_the_chains_forward_dynamics_differentiated(two_link
 
 def test_each_joints_controller_is_the_one_the_chain_runs(two_link):
     robot = flexjoint.Controller(two_link)
-    singles = [flexjoint.Controller(joint_scenario(two_link, j)) for j in range(2)]
+    singles = [flexjoint.Controller(joint_one_link(two_link, j)) for j in range(2)]
     rng = np.random.default_rng(4)
     for k in range(200):
         x = rng.uniform(-0.5, 0.5, (4, 2))

@@ -5,14 +5,13 @@ T-eqs. 72-76).
 
 The controller of each joint is linear with the ISMC off (link PD, DOB, IDA-PBC, inertia
 reduction: the one-link blocks of :mod:`flexjoint.analysis`, built for that joint as a one-link
-scenario, :func:`joint_scenario`). The chain is linearised exactly at rest: the velocity terms
+scenario, :func:`joint_one_link`). The chain is linearised exactly at rest: the velocity terms
 C(q, q') q' are quadratic in q' and M(q*) q'' is all that remains of M(q) q'', so only gravity
 adds a stiffness, its Jacobian G* = dg/dq(q*), full where the joints are coupled (T-eq. 72).
 """
 
 from __future__ import annotations
 
-import copy
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,35 +23,18 @@ import scipy.optimize
 from . import _core
 from .analysis import _build, _steady, _zoh
 from .chain import ChainScenario
+from .chain_tables import joint_scenario, robot_of
 from .errors import ScenarioError
 from .scenario import Scenario, scenario_from_dict
 
-#: Tables of a chain scenario that are not a one-link scenario's.
-CHAIN_ONLY = ("robot", "joints", "montecarlo")
 #: Step of the central differences of g(q) [rad].
 GRAVITY_STEP = 1e-6
 
 
-def _overlaid(shared: dict, own: dict) -> dict:
-    """``own``'s keys over ``shared``'s, tables merged key by key (the core's Overlay)."""
-    out = copy.deepcopy(shared)
-    for key, value in own.items():
-        if isinstance(value, dict) and isinstance(out.get(key), dict):
-            out[key] = _overlaid(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def joint_scenario(chain: ChainScenario, joint: int) -> Scenario:
-    """Joint ``joint``'s controller as a one-link scenario: the shared tables with the joint's own
-    over them, its plant the joint's nominal model (M_ii(q(0)), mgl = 0, K, D, B; T-eq. 69), so
-    that its controller is the one the chain runs for that joint."""
-    shared = {k: v for k, v in chain.raw.items() if k not in CHAIN_ONLY}
-    own = {k: v for k, v in chain.raw["joints"][joint].items() if isinstance(v, dict)}
-    raw = _overlaid(shared, own)
-    raw.pop("model", None)
-    raw["plant"] = dict(_core.check_chain(chain.raw)["models"][joint])
+def joint_one_link(chain: ChainScenario, joint: int) -> Scenario:
+    """Joint ``joint``'s controller as a one-link scenario (T-eq. 69): the controller the chain
+    runs for that joint (``chain_tables.joint_scenario``)."""
+    raw = joint_scenario(chain.raw, joint)
     raw["name"] = f"{chain.name}.joints[{joint}]"
     return scenario_from_dict(raw)
 
@@ -79,17 +61,10 @@ def joint_controller(scenario: Scenario, discrete: bool) -> JointController:
     return JointController(filters[:, 4:nx], filters[:, inputs], out[:, 4:nx], out[:, inputs])
 
 
-def _robot(chain: ChainScenario) -> dict:
-    robot = {"joints": chain.raw["joints"]}
-    if "gravity" in chain.raw.get("robot", {}):
-        robot["gravity"] = chain.raw["robot"]["gravity"]
-    return robot
-
-
 def dynamics_at(chain: ChainScenario, q: np.ndarray) -> dict:
     """M(q) and g(q) of the chain."""
     zero = [0.0] * chain.n_joints
-    return _core.chain_dynamics(_robot(chain), list(q), zero, zero, zero)
+    return _core.chain_dynamics(robot_of(chain.raw), list(q), zero, zero, zero)
 
 
 def gravity_jacobian(chain: ChainScenario, q: np.ndarray) -> np.ndarray:
@@ -105,9 +80,9 @@ def gravity_jacobian(chain: ChainScenario, q: np.ndarray) -> np.ndarray:
 
 
 def _transmissions(chain: ChainScenario) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    joints = chain.raw["joints"]
-    return (np.array([j["K"] for j in joints], dtype=float), np.array([j.get("D", 0.0) for j in joints], dtype=float),
-            np.array([j["B"] for j in joints], dtype=float))
+    """K, D, B of every joint."""
+    joints = robot_of(chain.raw)["joints"]
+    return tuple(np.array([j[name] for j in joints], dtype=float) for name in ("K", "D", "B"))
 
 
 def rest_point(chain: ChainScenario, joints: list[Scenario], controllers: list[JointController]) -> dict:
@@ -212,7 +187,7 @@ def linearize_chain(chain: ChainScenario, discrete: bool = False, open_at_tau_m:
     """The robot's closed loop linearised at its rest point, ISMC off (T-eqs. 72-74): continuous
     (DOB filters as transfer functions), or ``discrete`` at Ts (plant by ZOH, the core's
     discretised filters, disturbances held per period). Signals are deviations from the rest point."""
-    joints = [joint_scenario(chain, j) for j in range(chain.n_joints)]
+    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
     continuous = [joint_controller(s, False) for s in joints]
     rest = rest_point(chain, joints, continuous)
     a_p, b_p = linear_plant(chain, rest["q"])
@@ -275,7 +250,7 @@ def loop_at_a_time(chain: ChainScenario, loop: control.StateSpace, grid: np.ndar
 
 def sine_phasors(chain: ChainScenario) -> dict[float, dict[str, np.ndarray]]:
     """Per frequency: each joint's tau_f and tau_ext sine terms as phasors a e^{j (phase - w t0)}."""
-    joints = [joint_scenario(chain, j) for j in range(chain.n_joints)]
+    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
     out: dict = {}
     for j, s in enumerate(joints):
         for inp in ("tau_f", "tau_ext"):
@@ -362,7 +337,7 @@ def analyze_chain(chain: ChainScenario) -> ChainAnalysis:
     stable = bool(np.all(poles.real < 0))
     dsys = linearize_chain(chain, discrete=True)
     radius = float(np.max(np.abs(np.linalg.eigvals(np.asarray(dsys.A)))))
-    joints = [joint_scenario(chain, j) for j in range(chain.n_joints)]
+    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
     rest = rest_point(chain, joints, [joint_controller(s, False) for s in joints])
     loop = linearize_chain(chain, open_at_tau_m=True)
     frequencies = sorted(sine_phasors(chain)) or [5.0]
