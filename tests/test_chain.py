@@ -109,3 +109,12 @@ def test_a_chain_of_one_joint_is_the_one_link_scenario():
     for signal in ("q", "th", "tau_m", "dhat"):
         scale = max(1.0, float(np.max(np.abs(reference[signal]))))
         assert float(np.max(np.abs(as_chain[f"{signal}[0]"] - reference[signal]))) <= 1e-9 * scale, signal
+
+
+def test_a_joints_motor_friction_acts_on_that_joint(two_link):
+    rubbing = two_link.with_values({"joints[1].friction.viscous": 0.5, "joints[1].friction.coulomb": 1.0,
+                                    "joints[1].friction.speed": 0.05})
+    plain, rubbed = flexjoint.simulate(two_link, log=False).metrics(), flexjoint.simulate(rubbing, log=False).metrics()
+    assert rubbed["rms_e"][1] != plain["rms_e"][1]
+    # The elbow's friction reaches the shoulder only through the links: a small change there.
+    assert abs(rubbed["rms_e"][0] / plain["rms_e"][0] - 1) < abs(rubbed["rms_e"][1] / plain["rms_e"][1] - 1)

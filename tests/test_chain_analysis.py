@@ -43,8 +43,11 @@ def one_joint_chain(one_link) -> ChainScenario:
     return ChainScenario.from_dict(raw)
 
 
-def test_one_joint_is_the_one_link_analysis():
+@pytest.mark.parametrize("friction", [None, {"viscous": 0.4, "coulomb": 2.0, "speed": 0.1}])
+def test_one_joint_is_the_one_link_analysis(friction):
     one_link = flexjoint.load_scenario(PAPER)
+    if friction:  # its slope at rest, 0.4 + 2.0/0.1 N m s/rad, adds to the motor's damping
+        one_link = one_link.with_values({f"friction.{k}": v for k, v in friction.items()})
     chain = one_joint_chain(one_link)
     for discrete in (False, True):
         single = np.sort_complex(np.linalg.eigvals(np.asarray(linearize(one_link, discrete).A)))

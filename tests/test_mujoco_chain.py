@@ -294,3 +294,11 @@ def main(names) -> None:
 
 if __name__ == "__main__":
     main(sys.argv[1:] or SCENARIOS)
+
+
+def test_a_joints_motor_friction_is_refused():
+    from flexjoint.errors import ScenarioError
+
+    arm = flexjoint.load_scenario(N_JOINTS / "two_link.toml").with_values({"joints[1].friction.viscous": 0.5})
+    with pytest.raises(ScenarioError, match=r"joints\[1\]\.friction: the MuJoCo chain models no motor friction"):
+        MujocoChain(arm.raw)

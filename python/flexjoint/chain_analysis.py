@@ -21,7 +21,7 @@ import numpy as np
 import scipy.optimize
 
 from . import _core
-from .analysis import _build, _steady, _zoh
+from .analysis import _build, _check_linear_scope, _steady, _zoh
 from .chain import ChainScenario
 from .chain_tables import joint_scenario, robot_of
 from .errors import ScenarioError
@@ -118,11 +118,13 @@ def rest_point(chain: ChainScenario, joints: list[Scenario], controllers: list[J
     return {"q": q, "th": th, "th_d": out[:, 1], "e": q - q_d, "q_d": q_d}
 
 
-def linear_plant(chain: ChainScenario, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def linear_plant(chain: ChainScenario, q: np.ndarray, friction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The chain of eq. 1 (vector form) linearised at rest at q (T-eq. 72): states
-    (q, q', th, th') joint by joint in blocks of n, inputs (tau_m, tau_f, tau_ext)."""
+    (q, q', th, th') joint by joint in blocks of n, inputs (tau_m, tau_f, tau_ext). ``friction``:
+    each motor's friction slope at th' = 0 (T-eq. 43 linearised), added to its damping."""
     n = chain.n_joints
     k, d, b = (np.diag(v) for v in _transmissions(chain))
+    motor_damping = d + np.diag(np.zeros(n) if friction is None else friction)
     at = dynamics_at(chain, q)
     m_inv = np.linalg.inv(at["M"])
     g = gravity_jacobian(chain, q)
@@ -131,7 +133,7 @@ def linear_plant(chain: ChainScenario, q: np.ndarray) -> tuple[np.ndarray, np.nd
     a = np.block([[zero, one, zero, zero],
                   [-m_inv @ (g + k), -m_inv @ d, m_inv @ k, m_inv @ d],
                   [zero, zero, zero, one],
-                  [b_inv @ k, b_inv @ d, -b_inv @ k, -b_inv @ d]])
+                  [b_inv @ k, b_inv @ d, -b_inv @ k, -b_inv @ motor_damping]])
     inputs = np.block([[zero, zero, zero], [zero, zero, m_inv], [zero, zero, zero], [b_inv, b_inv, zero]])
     return a, inputs
 
@@ -190,7 +192,8 @@ def linearize_chain(chain: ChainScenario, discrete: bool = False, open_at_tau_m:
     joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
     continuous = [joint_controller(s, False) for s in joints]
     rest = rest_point(chain, joints, continuous)
-    a_p, b_p = linear_plant(chain, rest["q"])
+    friction = np.array([_check_linear_scope(s)["friction_slope"] for s in joints])
+    a_p, b_p = linear_plant(chain, rest["q"], friction)
     controllers = [joint_controller(s, True) for s in joints] if discrete else continuous
     if discrete:
         a_p, b_p = _zoh(a_p, b_p, chain.ts)

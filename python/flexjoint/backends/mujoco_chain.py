@@ -56,6 +56,7 @@ import numpy as np
 
 from .. import _core
 from ..chain_tables import JOINT_KEYS, joint_scenario, robot_of
+from ..errors import ScenarioError
 
 __all__ = ["JOINT_KEYS", "MujocoChain", "chain_model_xml", "joint_scenario", "robot_of"]
 
@@ -133,6 +134,11 @@ class MujocoChain:
         import mujoco
 
         self._mj = mujoco
+        for i in range(len(raw_scenario["joints"])):
+            friction = joint_scenario(raw_scenario, i).get("friction", {})
+            if friction.get("viscous", 0.0) or friction.get("coulomb", 0.0):
+                raise ScenarioError(f"joints[{i}].friction: the MuJoCo chain models no motor friction; "
+                                    "allowed is none (viscous = coulomb = 0)")
         sim = raw_scenario.get("sim", {})
         self.ts = float(sim.get("Ts", 1e-4))
         self.substeps = int(substeps or sim.get("substeps", 1))

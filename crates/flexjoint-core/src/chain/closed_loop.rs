@@ -9,7 +9,7 @@ use super::{Chain, ChainError, MAX_JOINTS};
 use crate::control::ControllerModel;
 use crate::disturbance::SharedSines;
 use crate::error::ConfigError;
-use crate::friction::NoFriction;
+use crate::friction::{Friction, NoFriction};
 use crate::lane::{Lane, Wide};
 use crate::plant::States;
 use crate::run_spec::RunSpec;
@@ -35,8 +35,13 @@ pub struct ChainLoop {
     pub steps: usize,
     /// Start of each joint's metrics window [s].
     pub window_start: JointLanes,
+    /// Each joint's motor friction (T-eq. 43), if any joint has one (the others: none).
+    pub friction: Option<Friction<JointLanes>>,
     n: usize,
 }
+
+/// The friction of a joint that has none, beside joints that have some: zero torque.
+const NO_FRICTION: Friction = Friction { viscous: 0.0, coulomb: 0.0, speed: 1.0 };
 
 /// What one joint's spec may not differ in from joint 0's: what the joints share.
 fn shared_with_first(joint: usize, spec: &RunSpec, first: &RunSpec) -> Result<(), ChainError> {
@@ -46,9 +51,6 @@ fn shared_with_first(joint: usize, spec: &RunSpec, first: &RunSpec) -> Result<()
     }
     if spec.sensor_model()?.is_some() {
         return Err(at("sensor", 0.0, "the ideal sensor (noise, counts and delay are not yet modelled for chains)"));
-    }
-    if spec.friction_model().is_some() {
-        return Err(at("friction", 0.0, "no motor friction (not yet modelled for chains)"));
     }
     if spec.controller.gravity_ff {
         return Err(at("controller.gravity_ff", 1.0, "false: a chain's DOB takes gravity into its lumped disturbance"));
@@ -104,7 +106,11 @@ impl ChainLoop {
         // Padding joints start and stay at rest (their motors have 1/B = 0).
         let x0 = core::array::from_fn(|c| JointLanes::from_fn(|i| if i < n { joints[i].sim.x0[c] } else { 0.0 }));
         let window_start = JointLanes::from_fn(|i| joints[lane(i)].window_start);
-        Ok(ChainLoop { model, x0, steps: first.sim.steps, window_start, n })
+        // A joint without friction (and every padding lane) gets zero coefficients: no torque.
+        let frictions: Vec<Friction> = joints.iter().map(|j| j.friction_model().unwrap_or(NO_FRICTION)).collect();
+        let any_friction = joints.iter().any(|j| j.friction_model().is_some());
+        let friction = any_friction.then(|| Friction::stack(|i| frictions.get(i).unwrap_or(&NO_FRICTION)));
+        Ok(ChainLoop { model, x0, steps: first.sim.steps, window_start, friction, n })
     }
 
     /// Number of joints.
@@ -135,7 +141,11 @@ impl ChainLoop {
         let mut stopped = |joint: usize, _: usize, d: Divergence| {
             divergence.get_or_insert((joint, d));
         };
-        advance(&self.model, data, &mut Ideal, &NoFriction, recorder, until.min(self.steps), &mut stopped);
+        let until = until.min(self.steps);
+        match &self.friction {
+            None => advance(&self.model, data, &mut Ideal, &NoFriction, recorder, until, &mut stopped),
+            Some(friction) => advance(&self.model, data, &mut Ideal, friction, recorder, until, &mut stopped),
+        }
     }
 
     /// Runs every period from x0, or until a joint leaves its bounds (which stops them all).
