@@ -166,3 +166,29 @@ def test_python_and_the_c_abi_accept_and_refuse_the_same_values(lib, key, value)
     handle = lib.flexjoint_controller_new(tomli_w.dumps(raw).encode(), error, len(error))
     lib.flexjoint_controller_free(handle)
     assert (None if handle else error.value.decode()) == python
+
+
+def test_the_robot_abi_gives_the_simulated_chains_torques_bit_for_bit(lib):
+    """flexjoint_robot_step (crates/flexjoint-c/src/robot.rs), fed the measurements the built-in
+    chain logged, computes the torques it logged, joint by joint."""
+    Joints = ctypes.c_double * 2
+    lib.flexjoint_robot_new.restype = ctypes.c_void_p
+    lib.flexjoint_robot_new.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_size_t]
+    lib.flexjoint_robot_step.restype = ctypes.c_int32
+    lib.flexjoint_robot_step.argtypes = ([ctypes.c_void_p, ctypes.c_double] + [ctypes.POINTER(ctypes.c_double)] * 4
+                                         + [ctypes.c_size_t, ctypes.POINTER(Output), ctypes.c_size_t])
+    lib.flexjoint_robot_free.argtypes = [ctypes.c_void_p]
+    arm = load_scenario(ROOT / "scenarios/n_joints/two_link.toml").with_values({"sim.T": 0.6, "sim.metrics_from": 0.3})
+    run = flexjoint.simulate(arm).check()
+    error = ctypes.create_string_buffer(256)
+    robot = lib.flexjoint_robot_new(tomli_w.dumps(arm.to_toml_dict()).encode(), error, 256)
+    assert robot, error.value
+    out = (Output * 2)()
+    try:
+        for k, t in enumerate(run["t"]):
+            x = [Joints(*(run[f"{s}[{j}]"][k] for j in range(2))) for s in ("q", "dq", "th", "dth")]
+            assert lib.flexjoint_robot_step(robot, t, *x, 2, out, ctypes.sizeof(Output)) == 0
+            for j in range(2):
+                assert (out[j].tau_m, out[j].status) == (run[f"tau_m[{j}]"][k], 0), f"joint {j}, period {k}"
+    finally:
+        lib.flexjoint_robot_free(robot)

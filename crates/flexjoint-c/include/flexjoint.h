@@ -19,6 +19,8 @@ enum FlexjointResult
   FLEXJOINT_RESULT_BAD_SIZE = -2,
   // An internal error (a Rust panic, caught); the handle should be freed.
   FLEXJOINT_RESULT_INTERNAL = -3,
+  // An array's length differs from the robot's number of joints.
+  FLEXJOINT_RESULT_BAD_LENGTH = -4,
 };
 #ifndef __cplusplus
 typedef int32_t FlexjointResult;
@@ -45,6 +47,10 @@ typedef uint32_t FlexjointStatus;
 // An opaque controller handle: created by `flexjoint_controller_new`, freed by
 // `flexjoint_controller_free`. Its size is `flexjoint_controller_footprint()` bytes.
 typedef struct FlexjointController FlexjointController;
+
+// An opaque robot controller handle: created by `flexjoint_robot_new`, freed by
+// `flexjoint_robot_free`.
+typedef struct FlexjointRobot FlexjointRobot;
 
 // One control period's output: the motor torque to apply, every internal signal of the
 // controller (SI units) and the step's status ([`FlexjointStatus`]).
@@ -110,6 +116,40 @@ size_t flexjoint_output_size(void);
 
 // The library's version, e.g. "0.1.0" (a static NUL-terminated string).
 const char *flexjoint_version(void);
+
+// Creates the controller of a robot from a scenario with `[robot]` and `[[joints]]` given as
+// TOML text (NUL-terminated UTF-8, as `flexjoint.load_scenario` reads it, checked by the same
+// schema). Returns the handle, or null with a message naming the key (and the joint) written
+// into `error` (`error_len` bytes at most, NUL included; `error` may be null).
+FlexjointRobot *flexjoint_robot_new(const char *scenario_toml, char *error, size_t error_len);
+
+// The robot's number of joints n (0 for a null handle).
+size_t flexjoint_robot_joints(const FlexjointRobot *robot);
+
+// One control period at time `t` [s] for the joints' measured q, dq, th, dth (arrays of `n`
+// values each, `n` the robot's joints): writes one output per joint into `out[0..n]`, whose
+// element size the caller passes (`sizeof(FlexjointOutput)`). Allocation-free. Returns a
+// [`FlexjointResult`] code (`BAD_LENGTH` if `n` is not the robot's joints); on success each
+// joint's status is `out[i].status`, and a fault of any joint gives every joint its policy's torque.
+int32_t flexjoint_robot_step(FlexjointRobot *robot,
+                             double t,
+                             const double *q,
+                             const double *dq,
+                             const double *th,
+                             const double *dth,
+                             size_t n,
+                             FlexjointOutput *out,
+                             size_t out_size);
+
+// The joint whose input or signal caused the robot's latched fault, written into `*joint`
+// (-1: no fault). Returns a [`FlexjointResult`] code.
+int32_t flexjoint_robot_fault_joint(const FlexjointRobot *robot, int32_t *joint);
+
+// Returns every joint to its initial state with no fault: the next step is t0.
+int32_t flexjoint_robot_reset(FlexjointRobot *robot);
+
+// Frees a handle from `flexjoint_robot_new`; null is ignored.
+void flexjoint_robot_free(FlexjointRobot *robot);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -2,6 +2,8 @@
 //! [`GuardParams`], read by the core's one reader of scenarios (`flexjoint_core::schema::read`),
 //! the one the Python package uses: the same keys, defaults, allowed values and messages.
 
+use flexjoint_core::chain::controller::ChainController;
+use flexjoint_core::schema::joints::read_chain;
 use flexjoint_core::schema::{self, Node, Tree, Value};
 use flexjoint_core::{ControllerConfig, GuardParams};
 use toml::{Table, Value as Toml};
@@ -46,4 +48,12 @@ pub fn controller_config(text: &str) -> Result<(ControllerConfig, GuardParams), 
     let file: Table = text.parse().map_err(|e: toml::de::Error| format!("scenario TOML: {}", e.message()))?;
     let spec = schema::read(TomlView(&file))?;
     Ok(schema::controller_parts(&spec))
+}
+
+/// The per-step controller of a robot (a scenario with `[robot]` and `[[joints]]`) given as TOML
+/// text, read by the core's chain reader; the error names the key and the joint.
+pub fn chain_controller(text: &str) -> Result<ChainController, String> {
+    let file: Table = text.parse().map_err(|e: toml::de::Error| format!("scenario TOML: {}", e.message()))?;
+    let scenario = read_chain(&TomlView(&file))?;
+    scenario.controller().map_err(|e| e.to_string())
 }
