@@ -118,3 +118,12 @@ def test_a_joints_motor_friction_acts_on_that_joint(two_link):
     assert rubbed["rms_e"][1] != plain["rms_e"][1]
     # The elbow's friction reaches the shoulder only through the links: a small change there.
     assert abs(rubbed["rms_e"][0] / plain["rms_e"][0] - 1) < abs(rubbed["rms_e"][1] / plain["rms_e"][1] - 1)
+
+
+def test_a_sensor_on_the_joints_is_reproducible_by_its_seed(two_link):
+    noisy = two_link.with_values({"sensor.noise_q": 1e-4, "sensor.counts_per_rev": 65536, "sensor.seed": 3})
+    exact, first, again = (flexjoint.simulate(s, log=False).metrics() for s in (two_link, noisy, noisy))
+    assert first == again
+    assert first["rms_e"] != exact["rms_e"]
+    other = flexjoint.simulate(noisy.with_values({"sensor.seed": 4}), log=False).metrics()
+    assert other["rms_e"] != first["rms_e"]

@@ -255,6 +255,41 @@ fn a_chain_of_one_joint_with_motor_friction_runs_the_one_link_closed_loop() {
 }
 
 #[test]
+fn a_chain_of_one_joint_with_a_sensor_runs_the_one_link_closed_loop() {
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    use flexjoint_core::Metrics;
+    let (mass, l, izz) = (4.2, 0.3, 0.0012);
+    let chain = pendulum(mass, l, izz);
+    let plant = PlantParams { m: crba(&chain, &[0.0])[0][0], mgl: mass * 9.81 * l, k: 100.0, d: 1.232, b: 0.55 };
+    let mut spec = paper_run(plant, 3000);
+    // IDA-PBC and the DOB without the switching ISMC, whose sign a rounding could flip.
+    spec.controller.ismc = None;
+    spec.sensor = flexjoint_core::sensor::SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 1 << 16, delay: 2, seed: 7 };
+    let mut one_link = Metrics::new(spec.window_start, spec.sim.ts);
+    flexjoint_core::batch::run_one(&spec, &mut one_link).unwrap();
+    let closed_loop = ChainLoop::new(chain, &[Transmission { k: plant.k, d: plant.d, b: plant.b }], &[spec]).unwrap();
+    let mut metrics = Metrics::lanes(closed_loop.window_start, closed_loop.model.ts);
+    assert_eq!(closed_loop.run(&mut metrics).divergence, None);
+    let (a, b) = (one_link.summary().values(), metrics.lane(0).summary().values());
+    for (name, (a, b)) in flexjoint_core::metrics::METRIC_NAMES.iter().zip(a.iter().zip(&b)) {
+        assert!((a - b).abs() <= 1e-7 * a.abs().max(1e-3), "{name}: {a} against {b}");
+    }
+    // The sensor acts: exact measurements give another run.
+    spec.sensor = flexjoint_core::sensor::SensorParams::IDEAL;
+    let mut exact = Metrics::new(spec.window_start, spec.sim.ts);
+    flexjoint_core::batch::run_one(&spec, &mut exact).unwrap();
+    assert!((exact.summary().values()[0] - a[0]).abs() > 1e-6 * a[0]);
+}
+
+#[test]
+fn each_joints_noise_has_its_own_seed() {
+    use flexjoint_core::chain::sensors::joint_seed;
+    assert_eq!(joint_seed(7, 0), 7);
+    let seeds: std::collections::BTreeSet<u64> = (0..MAX_JOINTS).map(|j| joint_seed(7, j)).collect();
+    assert_eq!(seeds.len(), MAX_JOINTS);
+}
+
+#[test]
 fn a_diverging_joint_stops_the_whole_chain_and_is_named() {
     use flexjoint_core::chain::closed_loop::ChainLoop;
     let mut draw = Draw::new(13);

@@ -88,22 +88,22 @@ pub fn simulate_chain<'py>(
         let n = closed_loop.n();
         let rows = if log { closed_loop.steps } else { 0 };
         let mut recorder = (Metrics::lanes(closed_loop.window_start, closed_loop.model.ts), JointsLog::new(n, rows, decimate));
-        let mut data = closed_loop.start();
-        let mut divergence = None;
-        while data.periods < closed_loop.steps && divergence.is_none() {
-            let until = data.periods.saturating_add(PERIODS_PER_CHUNK);
+        let mut run = closed_loop.start();
+        while run.data.periods < closed_loop.steps && run.divergence.is_none() {
+            let until = run.data.periods.saturating_add(PERIODS_PER_CHUNK);
             py.allow_threads(|| {
                 if log {
-                    closed_loop.advance(&mut data, &mut recorder, until, &mut divergence)
+                    closed_loop.advance(&mut run, &mut recorder, until)
                 } else {
-                    closed_loop.advance(&mut data, &mut recorder.0, until, &mut divergence)
+                    closed_loop.advance(&mut run, &mut recorder.0, until)
                 }
             });
             py.check_signals()?;
             if let Some(report) = &progress {
-                report.call1((data.periods, closed_loop.steps))?;
+                report.call1((run.data.periods, closed_loop.steps))?;
             }
         }
+        let (periods, divergence) = (run.data.periods, run.divergence);
         let result = PyDict::new(py);
         let columns = PyDict::new(py);
         let names = recorder.1.names();
@@ -119,7 +119,7 @@ pub fn simulate_chain<'py>(
         result.set_item("names", names)?;
         result.set_item("columns", columns)?;
         result.set_item("metrics", metrics)?;
-        result.set_item("steps", data.periods)?;
+        result.set_item("steps", periods)?;
         let divergence = match divergence {
             None => None,
             Some((joint, d)) => {

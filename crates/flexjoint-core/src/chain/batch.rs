@@ -54,19 +54,18 @@ pub struct ChainRow {
 fn run_one(source: &(impl ChainSource + ?Sized), run: usize, row: &mut ChainRow, control: &Control) {
     let Ok(closed_loop) = source.chain_loop(run) else { return };
     let mut metrics = Metrics::lanes(closed_loop.window_start, closed_loop.model.ts);
-    let mut data = closed_loop.start();
-    let mut divergence = None;
-    while data.periods < closed_loop.steps && divergence.is_none() {
+    let mut run = closed_loop.start();
+    while run.data.periods < closed_loop.steps && run.divergence.is_none() {
         if control.cancel.load(Ordering::Relaxed) {
             return;
         }
-        let until = data.periods.saturating_add(CANCEL_CHECK);
-        closed_loop.advance(&mut data, &mut metrics, until, &mut divergence);
+        let until = run.data.periods.saturating_add(CANCEL_CHECK);
+        closed_loop.advance(&mut run, &mut metrics, until);
     }
     for (joint, summary) in row.metrics.iter_mut().enumerate().take(closed_loop.n()) {
         *summary = metrics.lane(joint).summary();
     }
-    (row.steps, row.divergence, row.completed) = (data.periods, divergence, true);
+    (row.steps, row.divergence, row.completed) = (run.data.periods, run.divergence, true);
     control.done.fetch_add(1, Ordering::Relaxed);
 }
 

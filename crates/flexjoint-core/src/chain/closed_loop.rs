@@ -13,7 +13,8 @@ use crate::friction::{Friction, NoFriction};
 use crate::lane::{Lane, Wide};
 use crate::plant::States;
 use crate::run_spec::RunSpec;
-use crate::sensor::Ideal;
+use crate::sensor::{Ideal, Sense, SensorParams};
+use super::sensors::JointSensors;
 use crate::sim::{advance, Data, Divergence, Model, Recorder};
 
 /// The joints of a chain side by side: lane i is joint i (lanes past n are padding).
@@ -37,6 +38,8 @@ pub struct ChainLoop {
     pub window_start: JointLanes,
     /// Each joint's motor friction (T-eq. 43), if any joint has one (the others: none).
     pub friction: Option<Friction<JointLanes>>,
+    /// Each joint's sensor (T-eqs. 40-42), None for an exact measurement (`chain::sensors`).
+    pub sensors: [Option<SensorParams>; MAX_JOINTS],
     n: usize,
 }
 
@@ -48,9 +51,6 @@ fn shared_with_first(joint: usize, spec: &RunSpec, first: &RunSpec) -> Result<()
     let at = |field, value, allowed| ChainError { joint, error: ConfigError { field, value, allowed } };
     if (spec.sim.ts, spec.sim.substeps, spec.sim.steps) != (first.sim.ts, first.sim.substeps, first.sim.steps) {
         return Err(at("sim.Ts", spec.sim.ts, "the time grid of joints[0]: the joints share [sim]"));
-    }
-    if spec.sensor_model()?.is_some() {
-        return Err(at("sensor", 0.0, "the ideal sensor (noise, counts and delay are not yet modelled for chains)"));
     }
     if spec.controller.gravity_ff {
         return Err(at("controller.gravity_ff", 1.0, "false: a chain's DOB takes gravity into its lumped disturbance"));
@@ -110,7 +110,12 @@ impl ChainLoop {
         let frictions: Vec<Friction> = joints.iter().map(|j| j.friction_model().unwrap_or(NO_FRICTION)).collect();
         let any_friction = joints.iter().any(|j| j.friction_model().is_some());
         let friction = any_friction.then(|| Friction::stack(|i| frictions.get(i).unwrap_or(&NO_FRICTION)));
-        Ok(ChainLoop { model, x0, steps: first.sim.steps, window_start, friction, n })
+        let mut sensors = [None; MAX_JOINTS];
+        for (i, (slot, spec)) in sensors.iter_mut().zip(joints).enumerate() {
+            *slot = spec.sensor_model().map_err(|error| ChainError { joint: i, error })?.map(|_| spec.sensor);
+        }
+        JointSensors::new(&sensors)?;
+        Ok(ChainLoop { model, x0, steps: first.sim.steps, window_start, friction, sensors, n })
     }
 
     /// Number of joints.
@@ -118,41 +123,63 @@ impl ChainLoop {
         self.n
     }
 
-    /// The loop at period 0: x0, the controllers at rest, the chain's joints live.
-    pub fn start(&self) -> Data<JointLanes> {
+    /// The loop at period 0: x0, the controllers at rest, the chain's joints live, the sensors
+    /// at their start.
+    pub fn start(&self) -> ChainData {
         let mut data = Data::start(self.x0);
         data.live = JointLanes::mask_from_fn(|i| i < self.n);
-        data
+        let sensors = JointSensors::new(&self.sensors).expect("checked by ChainLoop::new");
+        ChainData { data, sensors, divergence: None }
     }
 
-    /// Runs the periods from `data.periods` up to `until` (at most the run's steps), or until a
-    /// joint leaves its bounds, which stops them all and is kept in `divergence`. Advanced in
-    /// pieces it gives the results of one run, bit for bit ([`crate::sim::advance`]).
-    pub fn advance<R: Recorder<JointLanes>>(
+    /// Runs the periods from `run.data.periods` up to `until` (at most the run's steps), or
+    /// until a joint leaves its bounds, which stops them all and is kept in `run.divergence`.
+    /// Advanced in pieces it gives the results of one run, bit for bit ([`crate::sim::advance`]).
+    pub fn advance<R: Recorder<JointLanes>>(&self, run: &mut ChainData, recorder: &mut R, until: usize) {
+        if run.divergence.is_some() {
+            return;
+        }
+        let until = until.min(self.steps);
+        let ChainData { data, sensors, divergence } = run;
+        if sensors.is_ideal() {
+            self.advance_with(data, &mut Ideal, recorder, until, divergence);
+        } else {
+            self.advance_with(data, sensors, recorder, until, divergence);
+        }
+    }
+
+    /// [`ChainLoop::advance`] with the measurement `sensor`, with the joints' friction or none.
+    fn advance_with<S: Sense<JointLanes>, R: Recorder<JointLanes>>(
         &self,
         data: &mut Data<JointLanes>,
+        sensor: &mut S,
         recorder: &mut R,
         until: usize,
         divergence: &mut Option<(usize, Divergence)>,
     ) {
-        if divergence.is_some() {
-            return;
-        }
         let mut stopped = |joint: usize, _: usize, d: Divergence| {
             divergence.get_or_insert((joint, d));
         };
-        let until = until.min(self.steps);
         match &self.friction {
-            None => advance(&self.model, data, &mut Ideal, &NoFriction, recorder, until, &mut stopped),
-            Some(friction) => advance(&self.model, data, &mut Ideal, friction, recorder, until, &mut stopped),
+            None => advance(&self.model, data, sensor, &NoFriction, recorder, until, &mut stopped),
+            Some(friction) => advance(&self.model, data, sensor, friction, recorder, until, &mut stopped),
         }
     }
 
     /// Runs every period from x0, or until a joint leaves its bounds (which stops them all).
     pub fn run<R: Recorder<JointLanes>>(&self, recorder: &mut R) -> ChainOutcome {
-        let mut data = self.start();
-        let mut divergence = None;
-        self.advance(&mut data, recorder, self.steps, &mut divergence);
-        ChainOutcome { steps: data.periods, divergence }
+        let mut run = self.start();
+        self.advance(&mut run, recorder, self.steps);
+        ChainOutcome { steps: run.data.periods, divergence: run.divergence }
     }
+}
+
+/// The mutable state of a chain's run: the loop's data, the joints' sensors and how the run
+/// stopped, if it did.
+#[derive(Debug, Clone)]
+pub struct ChainData {
+    pub data: Data<JointLanes>,
+    sensors: JointSensors,
+    /// The joint and signal that left their bounds, once one has.
+    pub divergence: Option<(usize, Divergence)>,
 }

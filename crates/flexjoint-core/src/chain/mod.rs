@@ -27,6 +27,8 @@ pub mod crba;
 pub mod log;
 pub mod plant;
 pub mod rnea;
+#[cfg(feature = "std")]
+pub mod sensors;
 pub mod spatial;
 
 use core::fmt;
