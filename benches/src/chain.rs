@@ -14,7 +14,7 @@
 //!   proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods) against the flat
 //!   reference loop of the same closed loop (`flat_loop`), measured in the same rounds;
 //!
-//! then the n-joint batch: `BATCH_RUNS` runs of the scenario (each its own initial q, shifted by
+//! then the n-joint batch (`chain::batch::run_chains`, the engine of `simulate_batch`): `BATCH_RUNS` runs of the scenario (each its own initial q, shifted by
 //! up to +-10 mrad per joint, the motors with it) on two threads (rayon), metrics only, in
 //! scenario-steps (one chain's control period) per second, best and median of its rounds.
 //! With `aba` after the scenario, only the ABA is timed (for `benches/run.py`, which alternates
@@ -25,7 +25,9 @@ use std::time::Instant;
 
 use flexjoint::scenario::TomlView;
 use flexjoint_bench::{flat_loop, Setup};
+use flexjoint_core::batch::Control;
 use flexjoint_core::chain::aba::aba;
+use flexjoint_core::chain::batch::{run_chains, ChainRow};
 use flexjoint_core::chain::closed_loop::{ChainLoop, JointLanes};
 use flexjoint_core::chain::plant::Transmission;
 use flexjoint_core::chain::{Chain, JointSpec, Joints, MAX_JOINTS};
@@ -34,7 +36,6 @@ use flexjoint_core::run_spec::RunSpec;
 use flexjoint_core::schema::joints::{read_chain, ChainScenario};
 use flexjoint_core::sensor::SensorParams;
 use flexjoint_core::Metrics;
-use rayon::prelude::*;
 
 /// The scenario timed when none is given (relative to the checkout's root).
 pub const DEFAULT_SCENARIO: &str = "scenarios/n_joints/seven_joint.toml";
@@ -184,22 +185,16 @@ fn batch_loops(base: &ChainLoop, runs: usize) -> Vec<ChainLoop> {
         .collect()
 }
 
-/// Wall seconds and scenario-steps of the batch on the pool.
+/// Wall seconds and scenario-steps of the batch on the pool, run by the chains' batch engine
+/// (`chain::batch::run_chains`, what `simulate_batch` runs).
 fn time_batch(pool: &rayon::ThreadPool, loops: &[ChainLoop]) -> (f64, usize) {
+    let mut rows = vec![ChainRow::default(); loops.len()];
     let t0 = Instant::now();
-    let steps: usize = pool.install(|| {
-        loops
-            .par_iter()
-            .map(|l| {
-                let mut metrics = Metrics::lanes(l.window_start, l.model.ts);
-                let outcome = l.run(&mut metrics);
-                black_box(&metrics);
-                assert!(outcome.divergence.is_none(), "a batch run diverged");
-                outcome.steps
-            })
-            .sum()
-    });
-    (t0.elapsed().as_secs_f64(), steps)
+    pool.install(|| run_chains(loops, &mut rows, &Control::default()));
+    let wall = t0.elapsed().as_secs_f64();
+    black_box(&rows);
+    assert!(rows.iter().all(|r| r.completed && r.divergence.is_none()), "a batch run diverged");
+    (wall, rows.iter().map(|r| r.steps).sum())
 }
 
 fn json_list(v: &[f64]) -> String {
