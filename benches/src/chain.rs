@@ -14,9 +14,10 @@
 //!   proposed controller, both disturbances, Ts = 1e-4 s, 100,000 periods) against the flat
 //!   reference loop of the same closed loop (`flat_loop`), measured in the same rounds;
 //!
-//! then the n-joint batch (`chain::batch::run_chains`, the engine of `simulate_batch`): `BATCH_RUNS` runs of the scenario (each its own initial q, shifted by
-//! up to +-10 mrad per joint, the motors with it) on two threads (rayon), metrics only, in
-//! scenario-steps (one chain's control period) per second, best and median of its rounds.
+//! then the n-joint batch (`chain::batch::run_chains`, the engine of `simulate_batch`):
+//! `BATCH_RUNS` runs of the scenario (each its own initial q, shifted by up to +-10 mrad per
+//! joint, the motors with it) on two threads (rayon), metrics only, in scenario-steps (one
+//! chain's control period) per second, best and median of its rounds.
 //! With `aba` after the scenario, only the ABA is timed (for `benches/run.py`, which alternates
 //! it with Pinocchio's). Prints one JSON line.
 
