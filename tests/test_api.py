@@ -142,7 +142,7 @@ def test_results_have_short_reprs(both):
 
 
 def test_analyze_and_montecarlo_are_exported_as_the_commands_are_named():
-    from flexjoint.analysis import analyze
+    from flexjoint.linear_analysis import analyze  # one-link scenarios and robots
     from flexjoint.montecarlo import MonteCarloResult, draw, montecarlo
 
     assert fj.analyze is analyze and fj.montecarlo is montecarlo and fj.MonteCarloResult is MonteCarloResult

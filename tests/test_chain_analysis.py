@@ -10,7 +10,8 @@ import pytest
 
 import flexjoint
 from flexjoint import _core
-from flexjoint.analysis import analyze, gain, linearize
+from flexjoint.analysis import gain, linearize
+from flexjoint.linear_analysis import analyze
 from flexjoint.chain import ChainScenario
 from flexjoint.chain_analysis import (ChainAnalysis, dynamics_at, frequency_response, block, joint_one_link,
                                       linear_plant, linearize_chain)

@@ -22,7 +22,7 @@ __version__ = "0.1.0"
 
 #: Imported on first use: the linear analysis loads python-control and SciPy, which would
 #: otherwise slow down every ``import flexjoint`` (and every command) by about a second.
-_LAZY = {"Analysis": "analysis", "analyze": "analysis", "tune": "certificate"}
+_LAZY = {"Analysis": "analysis", "analyze": "linear_analysis", "tune": "certificate"}
 
 
 def __getattr__(name: str):

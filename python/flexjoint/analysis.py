@@ -26,7 +26,7 @@ import control
 import numpy as np
 import scipy.linalg
 
-from .chain import ChainScenario
+from .chain import one_link
 from .scenario import Scenario, ScenarioError
 
 INPUTS = ["q_d", "tau_f", "tau_ext"]
@@ -587,14 +587,13 @@ def _margins(loop: control.StateSpace) -> dict:
             "w_sm": float(w_sm)}
 
 
-def analyze(scenario: Scenario | ChainScenario):
+def analyze(scenario: Scenario) -> Analysis:
     """Linearises ``scenario`` and computes poles, margins and disturbance gains; simulates nothing.
+    (``flexjoint.analyze`` takes robots with n joints too: :mod:`flexjoint.linear_analysis`.)
 
     Parameters
     ----------
-    scenario : Scenario or ChainScenario
-        A robot with n joints gives a :class:`flexjoint.chain_analysis.ChainAnalysis` (MIMO
-        margins, gains between every joint's disturbances and errors).
+    scenario : Scenario
 
     Returns
     -------
@@ -602,10 +601,7 @@ def analyze(scenario: Scenario | ChainScenario):
         ``stable`` (continuous model) and ``discrete_stable`` (sampled-data model at Ts) say
         whether the linearised closed loop is asymptotically stable.
     """
-    if isinstance(scenario, ChainScenario):
-        from .chain_analysis import analyze_chain
-
-        return analyze_chain(scenario)
+    one_link(scenario, "flexjoint.analysis.analyze (flexjoint.analyze takes both)")
     rest = equilibrium(scenario)
     sys = linearize(scenario)
     poles = np.linalg.eigvals(np.asarray(sys.A))
