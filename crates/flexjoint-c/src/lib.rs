@@ -157,14 +157,36 @@ fn create(scenario_toml: *const c_char) -> Result<Box<FlexjointController>, Stri
 /// (`error_len` bytes at most, NUL included; `error` may be null).
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_controller_new(scenario_toml: *const c_char, error: *mut c_char, error_len: usize) -> *mut FlexjointController {
-    let result = guard(Err("flexjoint internal error (please report): panic while creating the controller".to_string()), || create(scenario_toml));
-    match result {
+    new_handle("the controller", error, error_len, || create(scenario_toml))
+}
+
+/// A new handle from `create`, or null with its message (or a caught panic's) in `error`.
+unsafe fn new_handle<T>(what: &str, error: *mut c_char, error_len: usize, create: impl FnOnce() -> Result<Box<T>, String>) -> *mut T {
+    match guard(Err(format!("flexjoint internal error (please report): panic while creating {what}")), create) {
         Ok(handle) => Box::into_raw(handle),
         Err(message) => {
             write_message(error, error_len, &message);
             core::ptr::null_mut()
         }
     }
+}
+
+/// `body` on the handle, as an entry point returning a [`FlexjointResult`]: `NULL_POINTER`
+/// for a null handle, `INTERNAL` for a caught panic.
+unsafe fn with_handle<T>(handle: *mut T, body: impl FnOnce(&mut T) -> i32) -> i32 {
+    guard(FlexjointResult::Internal as i32, || match handle.as_mut() {
+        None => FlexjointResult::NullPointer as i32,
+        Some(handle) => body(handle),
+    })
+}
+
+/// Frees a handle made by [`new_handle`]; null is ignored.
+unsafe fn free_handle<T>(handle: *mut T) {
+    guard((), || {
+        if !handle.is_null() {
+            drop(Box::from_raw(handle));
+        }
+    })
 }
 
 /// One control period at time `t` [s] for the measured state (q, dq, th, dth) [rad, rad/s]:
@@ -198,11 +220,8 @@ pub unsafe extern "C" fn flexjoint_controller_step(
 /// Returns the controller to its initial state: the next step is t0 (filters at rest, sigma = 0).
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_controller_reset(controller: *mut FlexjointController) -> i32 {
-    guard(FlexjointResult::Internal as i32, || {
-        if controller.is_null() {
-            return FlexjointResult::NullPointer as i32;
-        }
-        (*controller).engine.reset();
+    with_handle(controller, |c| {
+        c.engine.reset();
         FlexjointResult::Ok as i32
     })
 }
@@ -210,11 +229,7 @@ pub unsafe extern "C" fn flexjoint_controller_reset(controller: *mut FlexjointCo
 /// Frees a handle from `flexjoint_controller_new`; null is ignored.
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_controller_free(controller: *mut FlexjointController) {
-    guard((), || {
-        if !controller.is_null() {
-            drop(Box::from_raw(controller));
-        }
-    })
+    free_handle(controller)
 }
 
 /// The controller's memory footprint: the bytes one handle owns (`sizeof` of the controller,

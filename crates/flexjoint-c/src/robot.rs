@@ -12,7 +12,7 @@ use flexjoint_core::chain::controller::{ChainController, NO_OUTPUT};
 use flexjoint_core::chain::MAX_JOINTS;
 use flexjoint_core::control::GuardedOutput;
 
-use super::{guard, write_message, FlexjointOutput, FlexjointResult};
+use super::{free_handle, guard, new_handle, with_handle, FlexjointOutput, FlexjointResult};
 
 /// An opaque robot controller handle: created by `flexjoint_robot_new`, freed by
 /// `flexjoint_robot_free`.
@@ -34,14 +34,7 @@ fn create(scenario_toml: *const c_char) -> Result<Box<FlexjointRobot>, String> {
 /// into `error` (`error_len` bytes at most, NUL included; `error` may be null).
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_robot_new(scenario_toml: *const c_char, error: *mut c_char, error_len: usize) -> *mut FlexjointRobot {
-    let result = guard(Err("flexjoint internal error (please report): panic while creating the robot".to_string()), || create(scenario_toml));
-    match result {
-        Ok(handle) => Box::into_raw(handle),
-        Err(message) => {
-            write_message(error, error_len, &message);
-            core::ptr::null_mut()
-        }
-    }
+    new_handle("the robot", error, error_len, || create(scenario_toml))
 }
 
 /// The robot's number of joints n (0 for a null handle).
@@ -110,11 +103,8 @@ pub unsafe extern "C" fn flexjoint_robot_fault_joint(robot: *const FlexjointRobo
 /// Returns every joint to its initial state with no fault: the next step is t0.
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_robot_reset(robot: *mut FlexjointRobot) -> i32 {
-    guard(FlexjointResult::Internal as i32, || {
-        if robot.is_null() {
-            return FlexjointResult::NullPointer as i32;
-        }
-        (*robot).controller.reset();
+    with_handle(robot, |r| {
+        r.controller.reset();
         FlexjointResult::Ok as i32
     })
 }
@@ -122,11 +112,7 @@ pub unsafe extern "C" fn flexjoint_robot_reset(robot: *mut FlexjointRobot) -> i3
 /// Frees a handle from `flexjoint_robot_new`; null is ignored.
 #[no_mangle]
 pub unsafe extern "C" fn flexjoint_robot_free(robot: *mut FlexjointRobot) {
-    guard((), || {
-        if !robot.is_null() {
-            drop(Box::from_raw(robot));
-        }
-    })
+    free_handle(robot)
 }
 
 #[cfg(test)]

@@ -229,21 +229,32 @@ fn a_chain_of_one_joint_runs_the_one_link_closed_loop() {
     }
 }
 
-#[test]
-fn a_chain_of_one_joint_with_motor_friction_runs_the_one_link_closed_loop() {
-    use flexjoint_core::chain::closed_loop::ChainLoop;
-    use flexjoint_core::Metrics;
+/// A pendulum of one joint and the paper's controller on it, 3 s at Ts = 1e-3 s.
+fn pendulum_run() -> (Chain, PlantParams, flexjoint_core::run_spec::RunSpec) {
     let (mass, l, izz) = (4.2, 0.3, 0.0012);
     let chain = pendulum(mass, l, izz);
     let plant = PlantParams { m: crba(&chain, &[0.0])[0][0], mgl: mass * 9.81 * l, k: 100.0, d: 1.232, b: 0.55 };
-    let mut spec = paper_run(plant, 3000);
-    spec.friction = Some(flexjoint_core::friction::Friction::new(0.8, 3.0, 0.05).unwrap());
+    (chain, plant, paper_run(plant, 3000))
+}
+
+/// Runs `spec` as the one-link loop and as a chain of that one joint; returns both metrics.
+fn one_link_and_chain(chain: Chain, plant: PlantParams, spec: flexjoint_core::run_spec::RunSpec) -> ([f64; 9], [f64; 9]) {
+    use flexjoint_core::chain::closed_loop::ChainLoop;
+    use flexjoint_core::Metrics;
     let mut one_link = Metrics::new(spec.window_start, spec.sim.ts);
     flexjoint_core::batch::run_one(&spec, &mut one_link).unwrap();
     let closed_loop = ChainLoop::new(chain, &[Transmission { k: plant.k, d: plant.d, b: plant.b }], &[spec]).unwrap();
     let mut metrics = Metrics::lanes(closed_loop.window_start, closed_loop.model.ts);
     assert_eq!(closed_loop.run(&mut metrics).divergence, None);
-    let (a, b) = (one_link.summary().values(), metrics.lane(0).summary().values());
+    (one_link.summary().values(), metrics.lane(0).summary().values())
+}
+
+#[test]
+fn a_chain_of_one_joint_with_motor_friction_runs_the_one_link_closed_loop() {
+    use flexjoint_core::Metrics;
+    let (chain, plant, mut spec) = pendulum_run();
+    spec.friction = Some(flexjoint_core::friction::Friction::new(0.8, 3.0, 0.05).unwrap());
+    let (a, b) = one_link_and_chain(chain, plant, spec);
     for (name, (a, b)) in flexjoint_core::metrics::METRIC_NAMES.iter().zip(a.iter().zip(&b)) {
         assert!((a - b).abs() <= 1e-9 * a.abs().max(1e-3), "{name}: {a} against {b}");
     }
@@ -256,21 +267,12 @@ fn a_chain_of_one_joint_with_motor_friction_runs_the_one_link_closed_loop() {
 
 #[test]
 fn a_chain_of_one_joint_with_a_sensor_runs_the_one_link_closed_loop() {
-    use flexjoint_core::chain::closed_loop::ChainLoop;
     use flexjoint_core::Metrics;
-    let (mass, l, izz) = (4.2, 0.3, 0.0012);
-    let chain = pendulum(mass, l, izz);
-    let plant = PlantParams { m: crba(&chain, &[0.0])[0][0], mgl: mass * 9.81 * l, k: 100.0, d: 1.232, b: 0.55 };
-    let mut spec = paper_run(plant, 3000);
+    let (chain, plant, mut spec) = pendulum_run();
     // IDA-PBC and the DOB without the switching ISMC, whose sign a rounding could flip.
     spec.controller.ismc = None;
     spec.sensor = flexjoint_core::sensor::SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 1 << 16, delay: 2, seed: 7 };
-    let mut one_link = Metrics::new(spec.window_start, spec.sim.ts);
-    flexjoint_core::batch::run_one(&spec, &mut one_link).unwrap();
-    let closed_loop = ChainLoop::new(chain, &[Transmission { k: plant.k, d: plant.d, b: plant.b }], &[spec]).unwrap();
-    let mut metrics = Metrics::lanes(closed_loop.window_start, closed_loop.model.ts);
-    assert_eq!(closed_loop.run(&mut metrics).divergence, None);
-    let (a, b) = (one_link.summary().values(), metrics.lane(0).summary().values());
+    let (a, b) = one_link_and_chain(chain, plant, spec);
     for (name, (a, b)) in flexjoint_core::metrics::METRIC_NAMES.iter().zip(a.iter().zip(&b)) {
         assert!((a - b).abs() <= 1e-7 * a.abs().max(1e-3), "{name}: {a} against {b}");
     }

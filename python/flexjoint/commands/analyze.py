@@ -43,20 +43,28 @@ def fitted_amplitude(t: np.ndarray, e: np.ndarray, omega: float, t_from: float) 
     return float(np.hypot(coef[0], coef[1]))
 
 
+def report(name: str, a, out: Path, plot) -> bool:
+    """Prints the analysis ``a``, writes its figure (``plot(a, path)``); False if the
+    linearised loop is unstable (then said)."""
+    for line in a.lines():
+        print(line)
+    png = out / f"{name}_bode.png"
+    with staged(out) as stage:
+        plot(a, stage / png.name)
+    print(f"wrote {png}")
+    if not (a.stable and a.discrete_stable):
+        print(f"{name}: the linearised closed loop is UNSTABLE; nothing simulated")
+        return False
+    return True
+
+
 def run_chain(scenario, out: Path, compare: bool) -> int:
     """A robot with n joints: the MIMO report, its plot, and with ``compare`` each joint's
     steady amplitude of e (ISMC off) against the linear prediction."""
     from ..chain_analysis import analyze_chain, chain_bode_plots, sine_phasors
 
     a = analyze_chain(scenario)
-    for line in a.lines():
-        print(line)
-    png = out / f"{scenario.name}_bode.png"
-    with staged(out) as stage:
-        chain_bode_plots(a, stage / png.name)
-    print(f"wrote {png}")
-    if not (a.stable and a.discrete_stable):
-        print(f"{scenario.name}: the linearised closed loop is UNSTABLE; nothing simulated")
+    if not report(scenario.name, a, out, chain_bode_plots):
         return 1
     if compare:
         omegas = sorted(sine_phasors(scenario))
@@ -78,14 +86,7 @@ def run(args) -> int:
     if isinstance(scenario, ChainScenario):
         return run_chain(scenario, out, args.simulate)
     a = analyze(scenario)
-    for line in a.lines():
-        print(line)
-    png = out / f"{scenario.name}_bode.png"
-    with staged(out) as stage:
-        bode_plots(a, stage / png.name)
-    print(f"wrote {png}")
-    if not (a.stable and a.discrete_stable):
-        print(f"{scenario.name}: the linearised closed loop is UNSTABLE; nothing simulated")
+    if not report(scenario.name, a, out, bode_plots):
         return 1
     if args.simulate:
         omegas = list(a.gains)
