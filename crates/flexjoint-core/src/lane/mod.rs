@@ -24,7 +24,7 @@ pub mod tanh;
 pub mod x86;
 
 pub use pair::Pair;
-pub use sine::{cos, sin};
+pub use sine::{cos, sin, sin_cos};
 pub use tanh::tanh;
 
 use core::ops::{Add, AddAssign, BitAnd, BitOr, Div, Mul, MulAssign, Neg, Not, Sub, SubAssign};

@@ -84,6 +84,21 @@ pub fn cos<L: Lane>(x: L) -> L {
     outside(x, v, libm::cos)
 }
 
+/// (sin x, cos x) with one reduction and both kernels: the bits of [`sin`] and [`cos`] (the same
+/// operations, shared), for a caller that needs both of one angle (T-eq. 56).
+#[inline(always)]
+pub fn sin_cos<L: Lane>(x: L) -> (L, L) {
+    let y = reduce(x);
+    let (s, c) = (sin_kernel(y.hi, y.lo), cos_kernel(y.hi, y.lo));
+    // Quadrant 0: (s, c), 1: (c, -s), 2: (-s, -c), 3: (-c, s); m = n mod 4 in {-2, ..., 2}.
+    let odd = y.m.abs().eq(L::splat(1.0));
+    let (sin, cos) = (L::select(odd, c, s), L::select(odd, s, c));
+    let sin = L::select(y.m.lt(L::splat(-0.5)) | y.m.gt(L::splat(1.5)), -sin, sin);
+    let cos = L::select(y.m.gt(L::splat(0.5)) | y.m.lt(L::splat(-1.5)), -cos, cos);
+    let sin = L::select(x.abs().lt(L::splat(TINY)), x, sin);
+    (outside(x, sin, libm::sin), outside(x, cos, libm::cos))
+}
+
 /// cos(hi + lo) where `use_cos`, else sin(hi + lo). Each lane gets the kernel it needs; when
 /// all lanes need the same one (always, for one run), only that one is evaluated.
 #[inline(always)]
@@ -213,6 +228,16 @@ mod tests {
             assert_eq!(value.to_bits(), bits, "{value:e}");
         }
         assert_eq!(TINY, 2f64.powi(-26));
+    }
+
+    #[test]
+    fn sin_cos_is_sin_and_cos_bit_for_bit() {
+        for x in arguments() {
+            let (s, c) = sin_cos(x);
+            assert_eq!((s.to_bits(), c.to_bits()), (sin(x).to_bits(), cos(x).to_bits()), "{x:e}");
+            let (s, c) = sin_cos(Wide([x, 0.3, -2.0, 1e7, x, 4.0, -0.0, 1.0]));
+            assert_eq!((s.0[0].to_bits(), c.0[4].to_bits()), (sin(x).to_bits(), cos(x).to_bits()), "{x:e}");
+        }
     }
 
     /// Arguments of every kind: small, near multiples of pi/2, the loop's, huge, special.
