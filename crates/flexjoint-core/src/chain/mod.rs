@@ -14,9 +14,12 @@
 //! The joints' elasticity (K, D, B) is not here: it is the plant's ([`plant::ChainPlant`]).
 
 pub mod aba;
+pub mod articulated;
+pub mod blocks;
 #[cfg(feature = "std")]
 pub mod closed_loop;
 pub mod crba;
+pub mod fold;
 #[cfg(feature = "std")]
 pub mod log;
 pub mod plant;
@@ -29,6 +32,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::error::ConfigError;
 use crate::math::{cos, sin};
+use fold::{axis_frame, Folded};
 use spatial::{body_inertia, skew, Placement};
 
 /// Most joints a chain has: the loop keeps a chain's joints side by side in a fixed array.
@@ -104,6 +108,8 @@ impl Joint {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Chain {
     joints: [Joint; MAX_JOINTS],
+    /// The joints in their folded frames (T-eq. 72), for the articulated-body algorithm.
+    folded: [Folded; MAX_JOINTS],
     n: usize,
     /// Gravity in the base frame [m/s^2].
     pub gravity: Vector3<f64>,
@@ -186,7 +192,7 @@ impl Chain {
         for (i, spec) in joints.iter().enumerate() {
             prepared[i] = spec.prepared().map_err(|e| at(i, e))?;
         }
-        Ok(Chain { joints: prepared, n: joints.len(), gravity })
+        Ok(Chain { joints: prepared, folded: folded(&prepared), n: joints.len(), gravity })
     }
 
     /// Number of joints.
@@ -197,6 +203,11 @@ impl Chain {
     /// The joints, base to tip.
     pub fn joints(&self) -> &[Joint] {
         &self.joints[..self.n]
+    }
+
+    /// The joints in their folded frames (T-eq. 72), base to tip; past `n`, padding.
+    pub fn folded(&self) -> &[Folded; MAX_JOINTS] {
+        &self.folded
     }
 
     /// Each joint's moving frame in the previous one at configuration `q`.
@@ -221,6 +232,13 @@ impl Chain {
         }
         energy
     }
+}
+
+/// Each joint folded with its own axis frame and its parent's (T-eq. 72); the base's is 1.
+fn folded(joints: &[Joint; MAX_JOINTS]) -> [Folded; MAX_JOINTS] {
+    let frames: [_; MAX_JOINTS] = core::array::from_fn(|i| axis_frame(&joints[i].axis));
+    let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    core::array::from_fn(|i| Folded::new(&joints[i], &frames[i], if i > 0 { &frames[i - 1] } else { &identity }))
 }
 
 /// The values of a chain's joints in a fixed array (joints past `n` are zero).

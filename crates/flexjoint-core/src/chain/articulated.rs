@@ -1,0 +1,122 @@
+//! What a joint passes inward in the articulated-body algorithm (T-eq. 67), in its folded frame
+//! (T-eq. 72): I^a = I^A - U U^T / d with U = I^A e_z and d = U_z. I^a e_z = U - U = 0, so the
+//! angular z row and column of I^a are zero (taken as exactly zero: they are rounding), and
+//! I^a is 15 numbers: the xy block of aa, the x and y rows of al, and ll. The transform to the
+//! parent, X^T I^a X (T-eq. 60; Featherstone 2008, eq. 2.66, by 3x3 blocks as in
+//! [`super::spatial::Placement::inertia_to_parent`]), skips the products with those zeros.
+
+use super::blocks::{cross, dot, Articulated, Spatial, M3, V3};
+use super::fold::Frame;
+
+/// I^a of one joint, the blocks without their zero z row and column (T-eq. 67).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reduced {
+    /// aa's x, y rows and columns (symmetric).
+    pub aa: [[f64; 2]; 2],
+    /// al's x and y rows.
+    pub al: [V3; 2],
+    /// ll (symmetric).
+    pub ll: M3,
+}
+
+/// The upper triangle of `m` mirrored: a symmetric block of products taken in one order.
+#[inline(always)]
+fn mirrored(m: M3) -> M3 {
+    [[m[0][0], m[0][1], m[0][2]], [m[0][1], m[1][1], m[1][2]], [m[0][2], m[1][2], m[2][2]]]
+}
+
+impl Reduced {
+    /// I^A - U U^T / d (T-eq. 67), with `scaled` = U / d.
+    #[inline(always)]
+    pub fn of(inertia: &Articulated, u: Spatial, scaled: Spatial) -> Reduced {
+        let (ua, ul, ka, kl) = (u.angular, u.linear, scaled.angular, scaled.linear);
+        let aa = inertia.aa;
+        Reduced {
+            aa: [[aa[0][0] - ua[0] * ka[0], aa[0][1] - ua[0] * ka[1]], [aa[0][1] - ua[0] * ka[1], aa[1][1] - ua[1] * ka[1]]],
+            al: core::array::from_fn(|r| core::array::from_fn(|c| inertia.al[r][c] - ua[r] * kl[c])),
+            ll: mirrored(core::array::from_fn(|r| core::array::from_fn(|c| inertia.ll[r][c] - ul[r] * kl[c]))),
+        }
+    }
+
+    /// I^a m for a motion with no angular or linear z part (the joint's c_i, T-eq. 67).
+    #[inline(always)]
+    pub fn times_xy(&self, m: Spatial) -> Spatial {
+        let (w, v) = (m.angular, m.linear);
+        let angular = |r: usize| self.aa[r][0] * w[0] + self.aa[r][1] * w[1] + self.al[r][0] * v[0] + self.al[r][1] * v[1];
+        let linear = |c: usize| self.al[0][c] * w[0] + self.al[1][c] * w[1] + self.ll[c][0] * v[0] + self.ll[c][1] * v[1];
+        Spatial { angular: [angular(0), angular(1), 0.0], linear: [linear(0), linear(1), linear(2)] }
+    }
+
+    /// X^T I^a X for the joint's frame (R, p) (T-eq. 60 and Featherstone 2008, eq. 2.66): with
+    /// the blocks rotated, A' = R A R^T, B' = R B R^T, C' = R C R^T, and P = [p]x,
+    /// [[A' + P B'^T - T P, T], [T^T, C']] with T = B' + P C'. R A and R B use only R's x and y
+    /// columns (A's and B's z rows are zero).
+    #[inline(always)]
+    pub fn to_parent(&self, frame: &Frame) -> Articulated {
+        let (r, p) = (&frame.rotation, frame.translation);
+        // R A (3x2), then A' = (R A) R^T over the x, y columns of R.
+        let ra: [[f64; 2]; 3] = core::array::from_fn(|i| core::array::from_fn(|k| r[i][0] * self.aa[0][k] + r[i][1] * self.aa[1][k]));
+        let a = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| ra[i][0] * r[j][0] + ra[i][1] * r[j][1])));
+        // R B (3x3 from B's x, y rows), then B' = (R B) R^T.
+        let rb: M3 = core::array::from_fn(|i| core::array::from_fn(|c| r[i][0] * self.al[0][c] + r[i][1] * self.al[1][c]));
+        let b: M3 = core::array::from_fn(|i| core::array::from_fn(|j| dot(rb[i], r[j])));
+        // R C (C symmetric: its column j is its row j), then C' = (R C) R^T.
+        let rc: M3 = core::array::from_fn(|i| core::array::from_fn(|j| dot(r[i], self.ll[j])));
+        let c = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| dot(rc[i], r[j]))));
+        // T = B' + P C': column j of P C' is p x (column j of C') = p x (row j of C').
+        let pc: M3 = core::array::from_fn(|j| cross(p, c[j]));
+        let t: M3 = core::array::from_fn(|i| core::array::from_fn(|j| b[i][j] + pc[j][i]));
+        // (P B'^T)_ij = (p x B'_j)_i and (-T P)_ij = (p x T_i)_j, T_i the rows.
+        let pb: M3 = core::array::from_fn(|j| cross(p, b[j]));
+        let pt: M3 = core::array::from_fn(|i| cross(p, t[i]));
+        let aa = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| a[i][j] + pb[j][i] + pt[i][j])));
+        Articulated { aa, al: t, ll: c }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::spatial::{body_inertia, Placement};
+    use nalgebra::{Matrix3, Matrix6, Vector3};
+
+    #[test]
+    fn the_reduced_transform_is_the_general_one() {
+        let rotation = nalgebra::Rotation3::from_euler_angles(0.3, -0.7, 1.1).into_inner();
+        let translation = Vector3::new(0.2, -0.5, 0.9);
+        let about_com = Matrix3::new(0.2, 0.01, 0.0, 0.01, 0.3, -0.02, 0.0, -0.02, 0.25);
+        let full = body_inertia(2.5, &Vector3::new(0.3, -0.1, 0.4), &about_com);
+        // I - U U^T / d with U = I e_z (angular z): the z row and column vanish.
+        let u = full.column(2).into_owned();
+        let a: Matrix6<f64> = full - u * u.transpose() / u[2];
+        let blocks = Articulated {
+            aa: core::array::from_fn(|r| core::array::from_fn(|c| full[(r, c)])),
+            al: core::array::from_fn(|r| core::array::from_fn(|c| full[(r, c + 3)])),
+            ll: core::array::from_fn(|r| core::array::from_fn(|c| full[(r + 3, c + 3)])),
+        };
+        let column = blocks.column_z();
+        let d = column.angular[2];
+        let scaled = Spatial { angular: column.angular.map(|x| x / d), linear: column.linear.map(|x| x / d) };
+        let reduced = Reduced::of(&blocks, column, scaled);
+        let frame = Frame {
+            rotation: core::array::from_fn(|r| core::array::from_fn(|c| rotation[(r, c)])),
+            translation: [translation.x, translation.y, translation.z],
+        };
+        let ours = reduced.to_parent(&frame);
+        let theirs = Placement { rotation, translation }.inertia_to_parent(&a);
+        for r in 0..3 {
+            for c in 0..3 {
+                for (x, y) in [(ours.aa[r][c], theirs[(r, c)]), (ours.al[r][c], theirs[(r, c + 3)]), (ours.ll[r][c], theirs[(r + 3, c + 3)])] {
+                    assert!((x - y).abs() < 1e-13 * full.norm(), "{r} {c}: {x} {y}");
+                }
+            }
+        }
+        // I^a m for a motion without z parts.
+        let m = Spatial { angular: [0.3, -0.8, 0.0], linear: [1.1, 0.4, 0.0] };
+        let product = a * nalgebra::Vector6::new(0.3, -0.8, 0.0, 1.1, 0.4, 0.0);
+        let ours = reduced.times_xy(m);
+        for k in 0..3 {
+            assert!((ours.angular[k] - product[k]).abs() < 1e-13 && (ours.linear[k] - product[k + 3]).abs() < 1e-13);
+        }
+    }
+}

@@ -1,0 +1,123 @@
+//! The articulated-body algorithm's quantities as plain arrays of 3-vectors and 3x3 blocks, in
+//! the folded frames of [`super::fold`] (each joint turning about its local z): a spatial
+//! vector is two 3-vectors (angular first, T-eqs. 58-59), an articulated inertia its three
+//! blocks. Plain arrays because every size is fixed and every loop short: the compiler unrolls
+//! them without nalgebra's generic layers, and a product that a block's zeros make trivial is
+//! not written at all.
+
+/// A 3-vector.
+pub type V3 = [f64; 3];
+/// A 3x3 matrix, rows first.
+pub type M3 = [[f64; 3]; 3];
+
+#[inline(always)]
+pub fn add(a: V3, b: V3) -> V3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+#[inline(always)]
+pub fn cross(a: V3, b: V3) -> V3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+#[inline(always)]
+pub fn dot(a: V3, b: V3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// m x.
+#[inline(always)]
+pub fn mul(m: &M3, x: V3) -> V3 {
+    [dot(m[0], x), dot(m[1], x), dot(m[2], x)]
+}
+
+/// m^T x.
+#[inline(always)]
+pub fn mul_t(m: &M3, x: V3) -> V3 {
+    core::array::from_fn(|j| m[0][j] * x[0] + m[1][j] * x[1] + m[2][j] * x[2])
+}
+
+/// A spatial motion (w, v) or force (n, f), angular part first (T-eq. 58).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spatial {
+    pub angular: V3,
+    pub linear: V3,
+}
+
+impl Spatial {
+    pub const ZERO: Spatial = Spatial { angular: [0.0; 3], linear: [0.0; 3] };
+
+    #[inline(always)]
+    pub fn add(self, other: Spatial) -> Spatial {
+        Spatial { angular: add(self.angular, other.angular), linear: add(self.linear, other.linear) }
+    }
+
+    /// The force cross product self x* f (T-eq. 59): (w x n + v x f, w x f).
+    #[inline(always)]
+    pub fn cross_force(self, f: Spatial) -> Spatial {
+        let angular = add(cross(self.angular, f.angular), cross(self.linear, f.linear));
+        Spatial { angular, linear: cross(self.angular, f.linear) }
+    }
+
+    /// The motion cross product self x (e_z qd) (T-eq. 59 with m = (e_z qd, 0)):
+    /// (w x e_z qd, v x e_z qd) = qd (w_y, -w_x, 0, v_y, -v_x, 0).
+    #[inline(always)]
+    pub fn cross_z(self, qd: f64) -> Spatial {
+        let (w, v) = (self.angular, self.linear);
+        Spatial { angular: [w[1] * qd, -w[0] * qd, 0.0], linear: [v[1] * qd, -v[0] * qd, 0.0] }
+    }
+}
+
+/// A link's rigid-body inertia at its joint's origin by its parameters (T-eq. 61): mass m, first
+/// moment m c, and rotational inertia about the origin I_o = I_c + m [c]x [c]x^T.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    pub mass: f64,
+    pub moment: V3,
+    pub about_origin: M3,
+}
+
+impl Body {
+    /// I v = (I_o w + m c x v, m v - m c x w) (T-eq. 61 times v), without the 6x6.
+    #[inline(always)]
+    pub fn times(&self, v: Spatial) -> Spatial {
+        let angular = add(mul(&self.about_origin, v.angular), cross(self.moment, v.linear));
+        let linear = add([self.mass * v.linear[0], self.mass * v.linear[1], self.mass * v.linear[2]], cross(v.angular, self.moment));
+        Spatial { angular, linear }
+    }
+
+    /// The same inertia as the blocks of a 6x6 (T-eq. 61): [[I_o, m [c]x], [m [c]x^T, m 1]].
+    pub fn blocks(&self) -> Articulated {
+        let [x, y, z] = self.moment;
+        let m = self.mass;
+        Articulated { aa: self.about_origin, al: [[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]], ll: [[m, 0.0, 0.0], [0.0, m, 0.0], [0.0, 0.0, m]] }
+    }
+}
+
+/// A symmetric 6x6 inertia by its blocks [[aa, al], [al^T, ll]] (aa, ll symmetric).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Articulated {
+    pub aa: M3,
+    pub al: M3,
+    pub ll: M3,
+}
+
+impl Articulated {
+    #[inline(always)]
+    pub fn add_assign(&mut self, other: &Articulated) {
+        for r in 0..3 {
+            for c in 0..3 {
+                self.aa[r][c] += other.aa[r][c];
+                self.al[r][c] += other.al[r][c];
+                self.ll[r][c] += other.ll[r][c];
+            }
+        }
+    }
+
+    /// Column z of the angular rows and columns, I e_z (the joint's U = I^A S, T-eq. 67):
+    /// (aa[.][2], al[2][.]).
+    #[inline(always)]
+    pub fn column_z(&self) -> Spatial {
+        Spatial { angular: [self.aa[0][2], self.aa[1][2], self.aa[2][2]], linear: self.al[2] }
+    }
+}
