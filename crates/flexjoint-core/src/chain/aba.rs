@@ -62,9 +62,15 @@ fn scale(s: Spatial, k: f64) -> Spatial {
 #[inline(always)]
 fn frames(chain: &Chain, q: &[f64]) -> [Frame; MAX_JOINTS] {
     let n = chain.n();
-    let (sin, cos) = sin_cos(Wide::<MAX_JOINTS>::from_fn(|i| if i < n { q[i] } else { 0.0 }));
+    let mut angles = Wide([0.0; MAX_JOINTS]);
+    angles.0[..n].copy_from_slice(&q[..n]);
+    let (sin, cos) = sin_cos(angles);
     let folded = chain.folded();
-    core::array::from_fn(|i| folded[i].frame(sin.lane(i), cos.lane(i)))
+    let mut frames = [Frame { rotation: folded[0].origin, translation: folded[0].translation }; MAX_JOINTS];
+    for i in 0..n {
+        frames[i] = folded[i].frame(sin.lane(i), cos.lane(i));
+    }
+    frames
 }
 
 /// The outward pass (T-eq. 67): v_i = X_i v_i-1 + e_z q'_i, c_i = v_i x e_z q'_i, and each link's

@@ -5,7 +5,7 @@
 //! parent, X^T I^a X (T-eq. 60; Featherstone 2008, eq. 2.66, by 3x3 blocks as in
 //! [`super::spatial::Placement::inertia_to_parent`]), skips the products with those zeros.
 
-use super::blocks::{cross, dot, Articulated, Spatial, M3, V3};
+use super::blocks::{cross, dot, matrix, Articulated, Spatial, M3, V3};
 use super::fold::Frame;
 
 /// I^a of one joint, the blocks without their zero z row and column (T-eq. 67).
@@ -31,10 +31,14 @@ impl Reduced {
     pub fn of(inertia: &Articulated, u: Spatial, scaled: Spatial) -> Reduced {
         let (ua, ul, ka, kl) = (u.angular, u.linear, scaled.angular, scaled.linear);
         let aa = inertia.aa;
+        let al = |r: usize| {
+            let row = inertia.al[r];
+            [row[0] - ua[r] * kl[0], row[1] - ua[r] * kl[1], row[2] - ua[r] * kl[2]]
+        };
         Reduced {
             aa: [[aa[0][0] - ua[0] * ka[0], aa[0][1] - ua[0] * ka[1]], [aa[0][1] - ua[0] * ka[1], aa[1][1] - ua[1] * ka[1]]],
-            al: core::array::from_fn(|r| core::array::from_fn(|c| inertia.al[r][c] - ua[r] * kl[c])),
-            ll: mirrored(core::array::from_fn(|r| core::array::from_fn(|c| inertia.ll[r][c] - ul[r] * kl[c]))),
+            al: [al(0), al(1)],
+            ll: mirrored(matrix(|r, c| inertia.ll[r][c] - ul[r] * kl[c])),
         }
     }
 
@@ -54,22 +58,22 @@ impl Reduced {
     #[inline(always)]
     pub fn to_parent(&self, frame: &Frame) -> Articulated {
         let (r, p) = (&frame.rotation, frame.translation);
-        // R A (3x2), then A' = (R A) R^T over the x, y columns of R.
-        let ra: [[f64; 2]; 3] = core::array::from_fn(|i| core::array::from_fn(|k| r[i][0] * self.aa[0][k] + r[i][1] * self.aa[1][k]));
-        let a = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| ra[i][0] * r[j][0] + ra[i][1] * r[j][1])));
+        // R A (3x2, its z column unused), then A' = (R A) R^T over the x, y columns of R.
+        let ra = matrix(|i, k| if k < 2 { r[i][0] * self.aa[0][k] + r[i][1] * self.aa[1][k] } else { 0.0 });
+        let a = mirrored(matrix(|i, j| ra[i][0] * r[j][0] + ra[i][1] * r[j][1]));
         // R B (3x3 from B's x, y rows), then B' = (R B) R^T.
-        let rb: M3 = core::array::from_fn(|i| core::array::from_fn(|c| r[i][0] * self.al[0][c] + r[i][1] * self.al[1][c]));
-        let b: M3 = core::array::from_fn(|i| core::array::from_fn(|j| dot(rb[i], r[j])));
+        let rb = matrix(|i, c| r[i][0] * self.al[0][c] + r[i][1] * self.al[1][c]);
+        let b = matrix(|i, j| dot(rb[i], r[j]));
         // R C (C symmetric: its column j is its row j), then C' = (R C) R^T.
-        let rc: M3 = core::array::from_fn(|i| core::array::from_fn(|j| dot(r[i], self.ll[j])));
-        let c = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| dot(rc[i], r[j]))));
+        let rc = matrix(|i, j| dot(r[i], self.ll[j]));
+        let c = mirrored(matrix(|i, j| dot(rc[i], r[j])));
         // T = B' + P C': column j of P C' is p x (column j of C') = p x (row j of C').
-        let pc: M3 = core::array::from_fn(|j| cross(p, c[j]));
-        let t: M3 = core::array::from_fn(|i| core::array::from_fn(|j| b[i][j] + pc[j][i]));
+        let pc = [cross(p, c[0]), cross(p, c[1]), cross(p, c[2])];
+        let t = matrix(|i, j| b[i][j] + pc[j][i]);
         // (P B'^T)_ij = (p x B'_j)_i and (-T P)_ij = (p x T_i)_j, T_i the rows.
-        let pb: M3 = core::array::from_fn(|j| cross(p, b[j]));
-        let pt: M3 = core::array::from_fn(|i| cross(p, t[i]));
-        let aa = mirrored(core::array::from_fn(|i| core::array::from_fn(|j| a[i][j] + pb[j][i] + pt[i][j])));
+        let pb = [cross(p, b[0]), cross(p, b[1]), cross(p, b[2])];
+        let pt = [cross(p, t[0]), cross(p, t[1]), cross(p, t[2])];
+        let aa = mirrored(matrix(|i, j| a[i][j] + pb[j][i] + pt[i][j]));
         Articulated { aa, al: t, ll: c }
     }
 }

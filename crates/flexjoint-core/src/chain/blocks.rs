@@ -34,7 +34,21 @@ pub fn mul(m: &M3, x: V3) -> V3 {
 /// m^T x.
 #[inline(always)]
 pub fn mul_t(m: &M3, x: V3) -> V3 {
-    core::array::from_fn(|j| m[0][j] * x[0] + m[1][j] * x[1] + m[2][j] * x[2])
+    let column = |j: usize| m[0][j] * x[0] + m[1][j] * x[1] + m[2][j] * x[2];
+    [column(0), column(1), column(2)]
+}
+
+/// The 3x3 matrix of f(row, column): explicit loops, which the compiler unrolls and inlines
+/// (`core::array::from_fn`'s and `map`'s closures were left as calls in the chain's hot loop).
+#[inline(always)]
+pub fn matrix(f: impl Fn(usize, usize) -> f64) -> M3 {
+    let mut m = [[0.0; 3]; 3];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, x) in row.iter_mut().enumerate() {
+            *x = f(r, c);
+        }
+    }
+    m
 }
 
 /// A spatial motion (w, v) or force (n, f), angular part first (T-eq. 58).

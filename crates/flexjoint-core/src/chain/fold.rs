@@ -69,7 +69,8 @@ impl Folded {
     #[inline(always)]
     pub fn frame(&self, sin: f64, cos: f64) -> Frame {
         let o = &self.origin;
-        let rotation = core::array::from_fn(|r| [o[r][0] * cos + o[r][1] * sin, o[r][1] * cos - o[r][0] * sin, o[r][2]]);
+        let row = |r: usize| [o[r][0] * cos + o[r][1] * sin, o[r][1] * cos - o[r][0] * sin, o[r][2]];
+        let rotation = [row(0), row(1), row(2)];
         Frame { rotation, translation: self.translation }
     }
 }
