@@ -1,6 +1,6 @@
 //! Forward dynamics by the articulated-body algorithm (Featherstone 2008, Table 7.1;
 //! T-eq. 67): q'' = M(q)^-1 (tau - C(q, q') q' - g(q)) in O(n), without forming M. It runs in
-//! the folded frames (T-eq. 72, [`super::fold`]), where every joint turns about its local z:
+//! the folded frames (T-eq. 77, [`super::fold`]), where every joint turns about its local z:
 //! S = e_z, U = I^A S is a column of I^A, d = its z entry, and I^a = I^A - U U^T / d passes to
 //! the parent without its zero row and column ([`super::articulated`]).
 
@@ -57,7 +57,7 @@ fn scale(s: Spatial, k: f64) -> Spatial {
     Spatial { angular: [w[0] * k, w[1] * k, w[2] * k], linear: [v[0] * k, v[1] * k, v[2] * k] }
 }
 
-/// Each joint's folded frame at `q` (T-eq. 72), the sines and cosines of all joints at once as
+/// Each joint's folded frame at `q` (T-eq. 77), the sines and cosines of all joints at once as
 /// the lanes of one [`Wide`] (the crate's sine, the same bits as one at a time).
 #[inline(always)]
 fn frames(chain: &Chain, q: &[f64]) -> [Frame; MAX_JOINTS] {

@@ -1,5 +1,5 @@
 //! What a joint passes inward in the articulated-body algorithm (T-eq. 67), in its folded frame
-//! (T-eq. 72): I^a = I^A - U U^T / d with U = I^A e_z and d = U_z. I^a e_z = U - U = 0, so the
+//! (T-eq. 77): I^a = I^A - U U^T / d with U = I^A e_z and d = U_z. I^a e_z = U - U = 0, so the
 //! angular z row and column of I^a are zero (taken as exactly zero: they are rounding), and
 //! I^a is 15 numbers: the xy block of aa, the x and y rows of al, and ll. The transform to the
 //! parent, X^T I^a X (T-eq. 60; Featherstone 2008, eq. 2.66, by 3x3 blocks as in

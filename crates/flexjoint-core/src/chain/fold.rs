@@ -1,4 +1,4 @@
-//! Each joint's axis folded into its frame's z (T-eq. 72): the frames in which the
+//! Each joint's axis folded into its frame's z (T-eq. 77): the frames in which the
 //! articulated-body algorithm runs. Joint i's folded frame is its URDF frame turned by a fixed
 //! rotation A_i with A_i e_z = a_i, so that the joint turns about its local z:
 //!
@@ -15,7 +15,7 @@ use nalgebra::Vector3;
 use super::blocks::{add, cross, dot, mul, mul_t, Articulated, Body, Spatial, M3, V3};
 use super::Joint;
 
-/// A joint in its folded frame (T-eq. 72): its fixed part O_i, p_i and its link's inertia.
+/// A joint in its folded frame (T-eq. 77): its fixed part O_i, p_i and its link's inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Folded {
     pub origin: M3,
@@ -46,7 +46,7 @@ fn sandwich(a: &M3, m: &M3, b: &M3) -> M3 {
 }
 
 impl Folded {
-    /// `joint` folded with its own axis frame and the previous joint's (T-eq. 72).
+    /// `joint` folded with its own axis frame and the previous joint's (T-eq. 77).
     pub fn new(joint: &Joint, frame: &M3, previous: &M3) -> Folded {
         let o = &joint.origin;
         let origin_rotation: M3 = core::array::from_fn(|r| core::array::from_fn(|c| o.rotation[(r, c)]));
@@ -65,7 +65,7 @@ impl Folded {
         }
     }
 
-    /// The joint's placement at (sin q, cos q): R = O Rz(q) (T-eq. 72), translation p.
+    /// The joint's placement at (sin q, cos q): R = O Rz(q) (T-eq. 77), translation p.
     #[inline(always)]
     pub fn frame(&self, sin: f64, cos: f64) -> Frame {
         let o = &self.origin;

@@ -116,7 +116,7 @@ impl Joint {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Chain {
     joints: [Joint; MAX_JOINTS],
-    /// The joints in their folded frames (T-eq. 72), for the articulated-body algorithm.
+    /// The joints in their folded frames (T-eq. 77), for the articulated-body algorithm.
     folded: [Folded; MAX_JOINTS],
     n: usize,
     /// Gravity in the base frame [m/s^2].
@@ -213,7 +213,7 @@ impl Chain {
         &self.joints[..self.n]
     }
 
-    /// The joints in their folded frames (T-eq. 72), base to tip; past `n`, padding.
+    /// The joints in their folded frames (T-eq. 77), base to tip; past `n`, padding.
     pub fn folded(&self) -> &[Folded; MAX_JOINTS] {
         &self.folded
     }
@@ -242,7 +242,7 @@ impl Chain {
     }
 }
 
-/// Each joint folded with its own axis frame and its parent's (T-eq. 72); the base's is 1.
+/// Each joint folded with its own axis frame and its parent's (T-eq. 77); the base's is 1.
 fn folded(joints: &[Joint; MAX_JOINTS]) -> [Folded; MAX_JOINTS] {
     let frames: [_; MAX_JOINTS] = core::array::from_fn(|i| axis_frame(&joints[i].axis));
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
