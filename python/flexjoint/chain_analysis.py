@@ -185,17 +185,36 @@ def _assemble(chain: ChainScenario, controllers: list[JointController], a_p: np.
                       outputs=_names("e", n) + _names("th_d", n) + _names("tau_m", n), name=f"{chain.name} (linearised)")
 
 
-def linearize_chain(chain: ChainScenario, discrete: bool = False, open_at_tau_m: bool = False) -> control.StateSpace:
+@dataclass(frozen=True)
+class LinearParts:
+    """What every form of a robot's linearisation shares, built once: each joint's one-link
+    scenario and continuous controller, the rest point (T-eq. 73) and the continuous plant
+    there (T-eq. 72)."""
+
+    joints: list
+    controllers: list
+    rest: dict
+    plant: tuple
+
+
+def linear_parts(chain: ChainScenario) -> LinearParts:
+    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
+    controllers = [joint_controller(s, False) for s in joints]
+    rest = rest_point(chain, joints, controllers)
+    friction = np.array([_check_linear_scope(s)["friction_slope"] for s in joints])
+    return LinearParts(joints, controllers, rest, linear_plant(chain, rest["q"], friction))
+
+
+def linearize_chain(chain: ChainScenario, discrete: bool = False, open_at_tau_m: bool = False,
+                    parts: LinearParts | None = None) -> control.StateSpace:
     """The robot's closed loop linearised at its rest point, ISMC off (T-eqs. 72-74): continuous
     (DOB filters as transfer functions), or ``discrete`` at Ts (plant by ZOH, the core's
-    discretised filters, disturbances held per period). Signals are deviations from the rest point."""
-    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
-    continuous = [joint_controller(s, False) for s in joints]
-    rest = rest_point(chain, joints, continuous)
-    friction = np.array([_check_linear_scope(s)["friction_slope"] for s in joints])
-    a_p, b_p = linear_plant(chain, rest["q"], friction)
-    controllers = [joint_controller(s, True) for s in joints] if discrete else continuous
+    discretised filters, disturbances held per period). Signals are deviations from the rest
+    point. ``parts``: the shared pieces, if already built (:func:`linear_parts`)."""
+    parts = parts or linear_parts(chain)
+    (a_p, b_p), controllers = parts.plant, parts.controllers
     if discrete:
+        controllers = [joint_controller(s, True) for s in parts.joints]
         a_p, b_p = _zoh(a_p, b_p, chain.ts)
     return _assemble(chain, controllers, a_p, b_p, chain.ts if discrete else 0, open_at_tau_m)
 
@@ -251,9 +270,10 @@ def loop_at_a_time(chain: ChainScenario, loop: control.StateSpace, grid: np.ndar
     return out
 
 
-def sine_phasors(chain: ChainScenario) -> dict[float, dict[str, np.ndarray]]:
-    """Per frequency: each joint's tau_f and tau_ext sine terms as phasors a e^{j (phase - w t0)}."""
-    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
+def sine_phasors(chain: ChainScenario, joints: list[Scenario] | None = None) -> dict[float, dict[str, np.ndarray]]:
+    """Per frequency: each joint's tau_f and tau_ext sine terms as phasors a e^{j (phase - w t0)}
+    (``joints``: the joints' one-link scenarios, if already built)."""
+    joints = joints or [joint_one_link(chain, j) for j in range(chain.n_joints)]
     out: dict = {}
     for j, s in enumerate(joints):
         for inp in ("tau_f", "tau_ext"):
@@ -265,11 +285,12 @@ def sine_phasors(chain: ChainScenario) -> dict[float, dict[str, np.ndarray]]:
     return out
 
 
-def predicted_amplitudes(chain: ChainScenario, sys: control.StateSpace) -> np.ndarray:
+def predicted_amplitudes(chain: ChainScenario, sys: control.StateSpace, phasors: dict | None = None) -> np.ndarray:
     """Steady amplitude of each joint's e under the scenario's sine disturbances, by
-    superposition of phasors: exact for one frequency, an upper bound for several [rad]."""
+    superposition of phasors (``phasors``: :func:`sine_phasors`, if already built): exact for
+    one frequency, an upper bound for several [rad]."""
     total = np.zeros(chain.n_joints)
-    for w, phasors in sine_phasors(chain).items():
+    for w, phasors in (phasors if phasors is not None else sine_phasors(chain)).items():
         h = frequency_response(sys, w)
         total += np.abs(block(sys, h, "tau_f", "e") @ phasors["tau_f"] + block(sys, h, "tau_ext", "e") @ phasors["tau_ext"])
     return total
@@ -333,23 +354,23 @@ def _pole_text(p: complex) -> str:
 
 def analyze_chain(chain: ChainScenario) -> ChainAnalysis:
     """Linearises the robot's closed loop and computes its poles, margins and disturbance gains;
-    simulates nothing. (The chain's loop has the ideal sensor and no friction: its reader
-    refuses the others.)"""
-    sys = linearize_chain(chain)
+    simulates nothing. Motor friction enters by its slope at rest; a sensor's delay is refused
+    (as in the one-link analysis), its noise and counts are not modelled."""
+    parts = linear_parts(chain)
+    sys = linearize_chain(chain, parts=parts)
     poles = np.linalg.eigvals(np.asarray(sys.A))
     stable = bool(np.all(poles.real < 0))
-    dsys = linearize_chain(chain, discrete=True)
+    dsys = linearize_chain(chain, discrete=True, parts=parts)
     radius = float(np.max(np.abs(np.linalg.eigvals(np.asarray(dsys.A)))))
-    joints = [joint_one_link(chain, j) for j in range(chain.n_joints)]
-    rest = rest_point(chain, joints, [joint_controller(s, False) for s in joints])
-    loop = linearize_chain(chain, open_at_tau_m=True)
-    frequencies = sorted(sine_phasors(chain)) or [5.0]
+    loop = linearize_chain(chain, open_at_tau_m=True, parts=parts)
+    phasors = sine_phasors(chain, parts.joints)
+    frequencies = sorted(phasors) or [5.0]
     gains = {}
     for w in frequencies:
         h = frequency_response(sys, w)
         gains[w] = {"tau_ext": block(sys, h, "tau_ext", "e"), "tau_f": block(sys, h, "tau_f", "e")}
-    amplitude = predicted_amplitudes(chain, sys) if stable and radius < 1 else None
-    return ChainAnalysis(chain, sys, loop, poles, stable, radius, radius < 1, rest, mimo_margin(loop),
+    amplitude = predicted_amplitudes(chain, sys, phasors) if stable and radius < 1 else None
+    return ChainAnalysis(chain, sys, loop, poles, stable, radius, radius < 1, parts.rest, mimo_margin(loop),
                          loop_at_a_time(chain, loop), gains, amplitude)
 
 
