@@ -3,8 +3,6 @@ linear analysis"): one joint is the one-link analysis; the linear plant is the c
 differentiated; each joint's controller is the one the chain runs; the predicted amplitudes are
 the nonlinear simulation's; an unstable linearisation is a diverging run."""
 
-import copy
-
 import numpy as np
 import pytest
 
@@ -19,6 +17,8 @@ from flexjoint.cli import main
 from flexjoint.commands.analyze import fitted_amplitude
 from flexjoint.shipped import shipped_scenarios
 
+from conftest import one_joint_chain
+
 N_JOINTS = shipped_scenarios("n_joints")
 PAPER = shipped_scenarios("paper") / "proposed_both.toml"
 
@@ -26,22 +26,6 @@ PAPER = shipped_scenarios("paper") / "proposed_both.toml"
 @pytest.fixture(scope="module")
 def two_link() -> ChainScenario:
     return flexjoint.load_scenario(N_JOINTS / "two_link.toml")
-
-
-def one_joint_chain(one_link) -> ChainScenario:
-    """The paper's one-link scenario as a chain of one joint: a link hanging along -z, turning
-    about -y, so that g(q) = mgl sin q, with M = izz + m l^2 (T-eq. 62 for n = 1)."""
-    raw = copy.deepcopy(one_link.to_toml_dict())
-    plant = one_link.data["plant"]
-    for table in ("plant", "model", "mismatch"):
-        raw.pop(table, None)
-    mass = 100.0
-    length = plant["mgl"] / (mass * 9.81)
-    izz = plant["M"] - mass * length**2
-    raw["robot"] = {"gravity": [0.0, 0.0, -9.81]}
-    raw["joints"] = [{"axis": [0.0, -1.0, 0.0], "mass": mass, "com": [0.0, 0.0, -length],
-                      "inertia": [izz, izz, izz, 0.0, 0.0, 0.0], "K": plant["K"], "D": plant["D"], "B": plant["B"]}]
-    return ChainScenario.from_dict(raw)
 
 
 @pytest.mark.parametrize("friction", [None, {"viscous": 0.4, "coulomb": 2.0, "speed": 0.1}])

@@ -7,11 +7,12 @@ After the search (:mod:`flexjoint.tuning`), each of the best candidates is check
    python-control's ``disk_margins`` for the certificate;
 2. in nonlinear simulation at every corner of the box, with the scenario's actuator limit and
    sensor model, on the batch engine, and at the nominal plant with a step reference: bounded,
-   and a worst RMS e within :data:`NONLINEAR_FACTOR` of the predicted worst amplitude;
+   and a worst RMS e within :data:`tuning.NONLINEAR_FACTOR` of the predicted worst amplitude;
 
 the first candidate that passes both (best objective first) is kept, and a Monte Carlo study
 over the box (uniform draws of the five plant parameters) gives the statistics the certificate
-reports.
+reports. A robot's scenario (``[[joints]]``) is tuned joint by joint and certified whole
+(:mod:`flexjoint.chain_tuning`).
 """
 
 from __future__ import annotations
@@ -23,37 +24,44 @@ from pathlib import Path
 import control
 import numpy as np
 
-from . import tuning
+from . import chain_tuning, tuning
 from .analysis import broken_loop
 from .batch import simulate_batch
 from . import strictjson
 from .montecarlo import montecarlo
-from .chain import one_link
+from .chain import ChainScenario
 from .scenario import Scenario
+from .tuning import NONLINEAR_FACTOR
 
 
 class TuningFailed(RuntimeError):
     """No candidate of the search passed the verification."""
 
 
-#: A candidate passes the nonlinear corners if its worst RMS e is at most this times its worst
-#: predicted amplitude (an amplitude is sqrt 2 times the RMS of its sine).
-NONLINEAR_FACTOR = 10.0
-
-
 @dataclass
 class Tuned:
     """What :func:`tune` returns: the tuned scenario, its certificate and the search."""
 
-    scenario: Scenario
-    start: Scenario
+    scenario: Scenario | ChainScenario
+    start: Scenario | ChainScenario
     certificate: dict
-    search: tuning.Search
+    search: tuning.Search | chain_tuning.ChainSearch
 
     def __repr__(self) -> str:
         c = self.certificate
         return (f"Tuned({self.scenario.name}: worst-corner amplitude {c['objective']['worst_amplitude']:.3g} rad, "
                 f"nonlinear worst RMS e {c['nonlinear']['worst_rms_e']:.3g} rad, interrupted={c['search']['interrupted']})")
+
+    def summary(self) -> list[str]:
+        """What ``flexjoint tune`` prints: the gains and the worst corner's numbers."""
+        c = self.certificate
+        margins = (f"min disk margins {c['corners']['min_disk_margin_tau_m']:.3g} (tau_m), "
+                   f"{c['corners']['min_disk_margin_th_d']:.3g} (th_d)" if "min_disk_margin_th_d" in c["corners"] else
+                   f"min disk margin {c['corners']['min_disk_margin_tau_m']:.3g} (each tau_m[j], the others closed), "
+                   f"multiloop {c['corners']['min_multiloop_disk_margin']:.3g}")
+        return ["gains: " + ", ".join(f"{k} = {v:.6g}" for k, v in c["gains"].items()),
+                f"worst corner: predicted amplitude {c['objective']['worst_amplitude']:.3g} rad, nonlinear RMS e "
+                f"{c['nonlinear']['worst_rms_e']:.3g} rad; {margins}"]
 
 
 def _corner_batch(scenario: Scenario, box: float):
@@ -126,9 +134,10 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
         Ctrl-C during the search keeps the best candidate so far (``certificate["search"]
         ["interrupted"]``); the verification still runs.
     """
-    one_link(scenario, "flexjoint.tune")
     settings = settings or tuning.Settings()
     say = progress or (lambda text: None)
+    if isinstance(scenario, ChainScenario):
+        return _tune_chain(scenario, settings, mc_runs, say)
 
     def per_generation(g, n, best):
         if best is not None:
@@ -155,8 +164,7 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
         raise TuningFailed("no candidate met the constraints on the grid and stayed bounded at every corner; "
                            "widen the free gains or relax --disk-margin/--decay")
     candidate, tuned, grid, nonlinear = chosen
-    tuned = tuned.with_values({"name": f"{scenario.name}_tuned",
-                               "description": f"{scenario.description} (tuned by flexjoint tune, seed {settings.seed})"})
+    tuned = _named(tuned, scenario, settings)
     say(f"Monte Carlo over the box: {mc_runs} runs" if mc_runs else "Monte Carlo skipped")
     certificate = {
         "scenario": scenario.name,
@@ -187,6 +195,24 @@ def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: i
     return Tuned(tuned, scenario, certificate, search)
 
 
+def _named(tuned, start, settings: tuning.Settings):
+    """The tuned scenario under its own name, its description saying where it came from."""
+    return tuned.with_values({"name": f"{start.name}_tuned",
+                              "description": f"{start.description} (tuned by flexjoint tune, seed {settings.seed})"})
+
+
+def _tune_chain(chain: ChainScenario, settings: tuning.Settings, mc_runs: int, say) -> Tuned:
+    """A robot's tuning: every joint searched alone, the robot certified whole (chain_tuning)."""
+    search = chain_tuning.search_joints(chain, settings, say)
+    choice = chain_tuning.choose(chain, search, say)
+    if choice is None:
+        raise TuningFailed("no set of the joints' candidates met the constraints at every corner of the robot's box "
+                           "and stayed bounded there; widen the free gains or relax --disk-margin/--decay")
+    say(f"Monte Carlo over the box: {mc_runs} runs" if mc_runs else "Monte Carlo skipped")
+    certificate = chain_tuning.certificate_of(chain, search, choice, mc_runs)
+    return Tuned(_named(choice.scenario, chain, settings), chain, certificate, search)
+
+
 def write(result: Tuned, out: Path) -> list[Path]:
     """Writes the tuned scenario (TOML), certificate.json and bode.png into ``out``."""
     import tomli_w
@@ -197,7 +223,8 @@ def write(result: Tuned, out: Path) -> list[Path]:
                          "certificate.json beside it.\n" + tomli_w.dumps(result.scenario.to_toml_dict()))
     cert_path = out / "certificate.json"
     strictjson.write(cert_path, result.certificate)
-    bode = bode_comparison(result.start, result.scenario, out / "bode.png")
+    compare = chain_tuning.chain_bode_comparison if isinstance(result.scenario, ChainScenario) else bode_comparison
+    bode = compare(result.start, result.scenario, out / "bode.png")
     return [toml_path, cert_path, bode]
 
 

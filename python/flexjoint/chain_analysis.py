@@ -250,21 +250,32 @@ def mimo_margin(loop: control.StateSpace, grid: np.ndarray = MARGIN_GRID) -> dic
             "phase_deg": math.degrees(2 * math.asin(min(alpha / 2, 1.0))), "sigma": sigma}
 
 
+def loop_responses(loop: control.StateSpace, grid: np.ndarray) -> np.ndarray:
+    """L at every frequency of ``grid``: shape (frequencies, n, n)."""
+    return np.array([frequency_response(loop, w) for w in grid])
+
+
+def one_loop(responses: np.ndarray, j: int) -> np.ndarray:
+    """Joint j's loop gain with every other joint's loop closed (T-eq. 76), from L's responses:
+    closing the others, u_o = -L_oo u_o - L_oj u_j, leaves L_jj - L_jo (I + L_oo)^-1 L_oj."""
+    n = responses.shape[1]
+    others = [k for k in range(n) if k != j]
+    if not others:
+        return responses[:, 0, 0]
+    l_oo = responses[:, others][:, :, others]
+    coupled = np.linalg.solve(np.eye(n - 1) + l_oo, responses[:, others, j][..., None])[..., 0]
+    return responses[:, j, j] - np.einsum("fk,fk->f", responses[:, j, others], coupled)
+
+
 def loop_at_a_time(chain: ChainScenario, loop: control.StateSpace, grid: np.ndarray = MARGIN_GRID) -> list[dict]:
     """Per joint j: the classical margins of its loop broken at tau_m[j] with every other joint's
     loop closed (T-eq. 76)."""
     out = []
-    n = chain.n_joints
-    a, b, c = (np.asarray(m) for m in (loop.A, loop.B, loop.C))
-    for j in range(n):
-        others = [k for k in range(n) if k != j]
-        # Closing joint k's loop feeds the plant the controller's torque: u_k = -(L u)_k = -c_k z.
-        a_j = a - b[:, others] @ c[others, :]
-        single = control.ss(a_j, b[:, [j]], c[[j], :], np.zeros((1, 1)), loop.dt)
+    responses = loop_responses(loop, grid)
+    for j in range(chain.n_joints):
         # From the frequency response on a dense grid: the polynomial form of a loop with tens
         # of states, which stability_margins would otherwise build, loses every digit.
-        response = np.array([frequency_response(single, w)[0, 0] for w in grid])
-        gm, pm, sm, w_gm, w_pm, w_sm = control.stability_margins(control.frd(response, grid))
+        gm, pm, sm, w_gm, w_pm, w_sm = control.stability_margins(control.frd(one_loop(responses, j), grid))
         out.append({"gm_db": 20 * math.log10(gm) if np.isfinite(gm) and gm > 0 else math.inf, "pm_deg": float(pm),
                     "w_pm": float(w_pm), "sm": float(sm), "w_sm": float(w_sm)})
     return out

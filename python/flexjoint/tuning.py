@@ -52,6 +52,9 @@ NEGATIVE = {"controller.idapbc.Kp_prime", "controller.idapbc.Kd", "controller.id
 #: noise on both velocities. As (count q, std q', count th, std th') [rad, rad/s].
 DESIGN_SENSOR = (2 * math.pi / 2**16, 1e-2, 2 * math.pi / 2**16, 1e-2)
 INFEASIBLE = 1e3
+#: A candidate passes the nonlinear corners if its worst RMS e is at most this times its worst
+#: predicted amplitude (an amplitude is sqrt 2 times the RMS of its sine).
+NONLINEAR_FACTOR = 10.0
 
 
 def design_sensor(scenario: Scenario) -> tuple:

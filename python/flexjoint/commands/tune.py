@@ -54,12 +54,9 @@ def run(args) -> int:
         written = [out / p.name for p in write(result, stage)]
     for path in written:
         print(f"wrote {path}")
-    c = result.certificate
-    print("gains: " + ", ".join(f"{k} = {v:.6g}" for k, v in c["gains"].items()))
-    print(f"worst corner: predicted amplitude {c['objective']['worst_amplitude']:.3g} rad, nonlinear RMS e "
-          f"{c['nonlinear']['worst_rms_e']:.3g} rad; min disk margins {c['corners']['min_disk_margin_tau_m']:.3g} "
-          f"(tau_m), {c['corners']['min_disk_margin_th_d']:.3g} (th_d)")
-    if c["search"]["interrupted"]:
+    for line in result.summary():
+        print(line)
+    if result.certificate["search"]["interrupted"]:
         print("search interrupted: the best candidate so far was verified and written", file=sys.stderr)
         return EXIT_INTERRUPTED
     return 0

@@ -1,0 +1,318 @@
+"""Gain tuning for a robot with n joints: ``flexjoint tune`` of a chain scenario (docs/tuning.md,
+"Robots with n joints").
+
+Each joint is designed on its own and the robot is certified whole:
+
+1. **Per joint, the one-link tuner** (:func:`tuning.search`) on the joint's one-link scenario
+   (:func:`chain_analysis.joint_one_link`: the nominal model M_ii(q(0)), K, D, B, the joint's
+   disturbances and starting gains) over that joint's box of M, mgl, K, D, B. It is the split the
+   controller makes: each joint's DOB takes gravity and the other joints' coupling into its
+   lumped disturbance (docs/theory.md, "n joints"). It costs n one-link searches, where a joint
+   search would move n times the gains on a model n times larger.
+2. **The robot, at the 2^4 corners of its box** (every joint's K, D, B and every link's mass
+   scaled by a common factor 1 +- box; the controllers keep their nominal models): the
+   sampled-data loop linearised at rest with the ISMC off (T-eqs. 72-74) must decay at
+   ``decay`` and leave every joint's loop, broken at its tau_m with the other loops closed, a
+   disk margin of at least ``disk_margin`` (T-eqs. 53, 76); the multiloop disk margin
+   (T-eq. 78) is reported. Nonlinear runs at the corners, on the chain batch engine, must stay
+   bounded with every joint's RMS e within :data:`tuning.NONLINEAR_FACTOR` of its
+   predicted amplitude.
+3. The joints' candidates are tried together rank by rank (every joint's best first, then
+   every joint's second, ...); the first set that passes 2 is certified, with a Monte Carlo
+   study over the box (each joint's K, D, B and mass drawn on its own).
+
+The DOB's order is not searched: the joints of a robot share one composition.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import tuning
+from .batch import simulate_batch
+from .chain import ChainScenario
+from .chain_analysis import (block, frequency_response, joint_one_link, linear_parts, linearize_chain, loop_responses,
+                             one_loop, predicted_amplitudes, sine_phasors)
+from .chain_batch import _frozen_models
+from .errors import ScenarioError
+from .montecarlo import montecarlo
+from .scenario import Scenario
+
+#: The robot's box: per joint K, D, B and the link's mass, each scaled by one factor for all joints.
+CHAIN_BOX_KEYS = ("mass", "K", "D", "B")
+#: A key the joints cannot take apart: it is part of the composition they share.
+SHARED_ONLY = ("controller.dob.order",)
+
+
+def joint_free(joint: Scenario, settings: tuning.Settings) -> tuple:
+    """The keys searched for one joint: ``settings.free``, or the one-link default without the
+    DOB's order; refuses a shared-only key by name."""
+    shared = [k for k in settings.free if k in SHARED_ONLY]
+    if shared:
+        raise ScenarioError(f"tune: {shared[0]} cannot be tuned for a robot: its joints share one composition "
+                            "(blocks, laws, the DOB's order); allowed free keys are "
+                            + ", ".join(k for k in tuning.RANGES if k not in SHARED_ONLY))
+    return tuple(settings.free) or tuple(k for k in tuning.default_free(joint) if k not in SHARED_ONLY)
+
+
+def chain_corners(box: float) -> list[dict]:
+    """The 2^4 corners of the robot's box: factors 1 +- box on every joint's mass, K, D, B."""
+    return [dict(zip(CHAIN_BOX_KEYS, f)) for f in itertools.product((1 - box, 1 + box), repeat=len(CHAIN_BOX_KEYS))]
+
+
+def at_chain_corner(chain: ChainScenario, factors: dict) -> ChainScenario:
+    """The robot with every joint's mass, K, D, B scaled by ``factors``; the controllers keep
+    the nominal models (``joints[i].model``, as a chain batch holds them)."""
+    raw = _frozen_models(chain)
+    for joint in raw["joints"]:
+        for key, factor in factors.items():
+            joint[key] = joint.get(key, 0.0) * factor  # D may be left out: 0
+    return ChainScenario.from_dict(raw, chain.path)
+
+
+def joint_values(candidates: list[tuning.Candidate]) -> dict:
+    """One candidate per joint as the robot's keys, ``joints[i].<key>``."""
+    return {f"joints[{i}].{key}": value for i, c in enumerate(candidates) for key, value in c.values.items()}
+
+
+# --- the linear judgement of the robot at one plant -------------------------------------------
+
+@dataclass
+class ChainCheck:
+    """The robot's sampled-data loop at one plant (ISMC off)."""
+
+    radius: float
+    amplitudes: np.ndarray
+    disk_margins: np.ndarray
+    multiloop_disk_margin: float
+
+    def violation(self, settings: tuning.Settings, ts: float) -> float:
+        """How far the constraints are missed (0 when all hold)."""
+        v = max(0.0, self.radius - math.exp(-settings.decay * ts)) / ts
+        return v + float(np.sum(np.maximum(0.0, settings.disk_margin - self.disk_margins)))
+
+    def as_dict(self) -> dict:
+        return {"spectral_radius": self.radius, "amplitudes": self.amplitudes.tolist(),
+                "disk_margins_tau_m": self.disk_margins.tolist(), "multiloop_disk_margin": self.multiloop_disk_margin}
+
+
+def multiloop_disk_margin(responses: np.ndarray) -> float:
+    """T-eq. 78: 1 / max over the grid of sigma_max(S - I/2), S = (I + L)^-1: every joint's loop
+    may take a disk perturbation of this size at once (a bound: the perturbations may couple)."""
+    n = responses.shape[1]
+    s = np.linalg.inv(np.eye(n) + responses)
+    return float(1.0 / np.max(np.linalg.norm(s - 0.5 * np.eye(n), ord=2, axis=(1, 2))))
+
+
+def chain_check(chain: ChainScenario, frequencies: np.ndarray) -> ChainCheck:
+    """Spectral radius, predicted amplitudes per joint and disk margins of the sampled loop."""
+    parts = linear_parts(chain)
+    closed = linearize_chain(chain, discrete=True, parts=parts)
+    radius = float(np.max(np.abs(np.linalg.eigvals(np.asarray(closed.A)))))
+    n = chain.n_joints
+    if radius >= 1:
+        return ChainCheck(radius, np.full(n, math.inf), np.zeros(n), 0.0)
+    responses = loop_responses(linearize_chain(chain, discrete=True, open_at_tau_m=True, parts=parts), frequencies)
+    margins = np.array([tuning.disk_margin(one_loop(responses, j)) for j in range(n)])
+    amplitudes = predicted_amplitudes(chain, closed, sine_phasors(chain, parts.joints))
+    return ChainCheck(radius, amplitudes, margins, multiloop_disk_margin(responses))
+
+
+def corner_checks(chain: ChainScenario, settings: tuning.Settings, frequencies: np.ndarray) -> list:
+    """(factors, check) at every corner of the robot's box, stopping at the first unstable one."""
+    out = []
+    for factors in chain_corners(settings.box):
+        check = chain_check(at_chain_corner(chain, factors), frequencies)
+        out.append((factors, check))
+        if check.radius >= 1:
+            break
+    return out
+
+
+def nonlinear_corners(chain: ChainScenario, box: float) -> dict:
+    """The nonlinear runs at the corners of the robot's box (the scenario's reference, actuator
+    limit and sensor), on the chain batch engine."""
+    rows = chain_corners(box)
+    batch = simulate_batch([at_chain_corner(chain, f) for f in rows], progress=False)
+    n = chain.n_joints
+    rms = np.column_stack([batch[f"rms_e[{j}]"] for j in range(n)])
+    peak = np.column_stack([batch[f"peak_tau_m[{j}]"] for j in range(n)])
+    bounded = bool(np.all(batch.completed & ~batch["diverged"]))
+    return {"bounded": bounded, "worst_rms_e": np.nanmax(rms, axis=0).tolist() if bounded else [math.inf] * n,
+            "worst_peak_tau_m": np.nanmax(peak, axis=0).tolist(),
+            "corners": [{"factors": f, "rms_e": r.tolist()} for f, r in zip(rows, rms)]}
+
+
+# --- the search and the choice ------------------------------------------------------------------
+
+@dataclass
+class ChainSearch:
+    """The joints' searches, in joint order, and the settings they ran with."""
+
+    joints: list
+    settings: tuning.Settings
+
+    @property
+    def interrupted(self) -> bool:
+        return any(s.interrupted for s in self.joints)
+
+
+def search_joints(chain: ChainScenario, settings: tuning.Settings, say) -> ChainSearch:
+    """The one-link search of every joint; Ctrl-C stops the joint being searched and skips the
+    rest, which keep their starting gains."""
+    settings.check()
+    searches = []
+    for j in range(chain.n_joints):
+        joint = joint_one_link(chain, j)
+        joint_settings = replace(settings, free=joint_free(joint, settings))
+
+        def per_generation(g, n, best, j=j):
+            if best is not None:
+                say(f"joint {j}: generation {g}/{n}: best worst-corner amplitude {best.worst_amplitude:.4g} rad"
+                    + ("" if best.feasible else " (no candidate meets the constraints yet)"))
+
+        if searches and searches[-1].interrupted:
+            searches.append(_unsearched(joint, joint_settings))
+            continue
+        searches.append(tuning.search(joint, joint_settings, per_generation))
+    return ChainSearch(searches, settings)
+
+
+def _unsearched(joint, settings: tuning.Settings) -> tuning.Search:
+    """A joint the search did not reach: its starting gains, judged, as its only candidate."""
+    problem = tuning.Problem(joint, settings)
+    values = {k: joint.get(k) for k in problem.free}
+    score, feasible, worst, _ = problem.judge(values)
+    return tuning.Search([tuning.Candidate(values, score, feasible, worst)], 1, 0, True, settings, problem)
+
+
+def ranked_sets(search: ChainSearch) -> list[list[tuning.Candidate]]:
+    """The joints' feasible candidates, rank by rank: set r takes every joint's r-th best (its
+    last one where it has fewer). ScenarioError naming a joint with none."""
+    feasible = [[c for c in s.candidates if c.feasible][:search.settings.candidates] for s in search.joints]
+    for j, found in enumerate(feasible):
+        if not found:
+            raise ScenarioError(f"tune: joints[{j}]: no candidate met the one-link constraints; widen the free gains "
+                                "or relax --disk-margin/--decay")
+    return [[found[min(r, len(found) - 1)] for found in feasible] for r in range(max(map(len, feasible)))]
+
+
+@dataclass
+class ChainChoice:
+    """The set of candidates that passed the robot's checks, with what they gave."""
+
+    candidates: list
+    scenario: ChainScenario
+    corners: list
+    nonlinear: dict
+
+
+def choose(chain: ChainScenario, search: ChainSearch, say) -> ChainChoice | None:
+    """The first set of the joints' candidates, rank by rank, that passes the robot's linear
+    corners and its nonlinear corners (None if none does)."""
+    ts = chain.ts
+    frequencies = tuning._frequency_grid(ts, search.settings.frequencies)
+    for rank, candidates in enumerate(ranked_sets(search)):
+        tuned = chain.with_values(joint_values(candidates))
+        corners = corner_checks(tuned, search.settings, frequencies)
+        linear_ok = len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(
+            c.violation(search.settings, ts) == 0 for _, c in corners)
+        nonlinear = nonlinear_corners(tuned, search.settings.box)
+        predicted = np.max([c.amplitudes for _, c in corners], axis=0)
+        settles = bool(np.all(np.asarray(nonlinear["worst_rms_e"]) <= tuning.NONLINEAR_FACTOR * predicted))
+        say(f"joints' candidates of rank {rank + 1}: robot's linear corners {'pass' if linear_ok else 'fail'}, "
+            f"nonlinear corners {'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e "
+            f"{max(nonlinear['worst_rms_e']):.3g} rad (predicted amplitude {np.max(predicted):.3g} rad)")
+        if linear_ok and nonlinear["bounded"] and settles:
+            return ChainChoice(candidates, tuned, corners, nonlinear)
+    return None
+
+
+def _box_study(chain: ChainScenario, box: float, n: int, seed: int) -> dict:
+    """Monte Carlo over the box: every joint's K, D, B and mass drawn on its own, uniform."""
+    vary = [{"key": f"joints[{j}].{k}", "dist": "uniform", "fraction": box}
+            for j in range(chain.n_joints) for k in CHAIN_BOX_KEYS]
+    raw = copy.deepcopy(chain.raw)
+    raw.setdefault("montecarlo", {})["vary"] = vary
+    return montecarlo(ChainScenario.from_dict(raw, chain.path), n, seed, progress=False).summary()
+
+
+def start_check(chain: ChainScenario, frequencies: np.ndarray) -> dict:
+    """The starting gains at the nominal robot, for comparison (the linear check)."""
+    return chain_check(chain, frequencies).as_dict()
+
+
+def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoice, mc_runs: int) -> dict:
+    """The robot's certificate (docs/tuning.md, "Robots with n joints")."""
+    settings, ts = search.settings, chain.ts
+    frequencies = tuning._frequency_grid(ts, settings.frequencies)
+    checks = [c for _, c in choice.corners]
+    per_joint_worst = np.max([c.amplitudes for c in checks], axis=0)
+    joints = []
+    for j, (s, c) in enumerate(zip(search.joints, choice.candidates)):
+        joints.append({"free": list(s.problem.free), "gains": c.values,
+                       "start_gains": {k: s.problem.scenario.get(k) for k in s.problem.free},
+                       "one_link": {"worst_amplitude": c.worst_amplitude, "evaluations": s.evaluations,
+                                    "generations": s.generations, "interrupted": s.interrupted}})
+    return {
+        "scenario": chain.name,
+        "n_joints": chain.n_joints,
+        "gains": joint_values(choice.candidates),
+        "joints": joints,
+        "objective": {"definition": "per joint: the one-link tuner's worst corner (T-eq. 52); the robot's predicted "
+                                    "amplitude of each joint's e, sum of phasors, worst corner of its box, ISMC off",
+                      "worst_amplitude": float(np.max(per_joint_worst)), "per_joint": per_joint_worst.tolist()},
+        "constraints": {"decay_per_s": settings.decay, "max_spectral_radius": math.exp(-settings.decay * ts),
+                        "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
+                        "box": settings.box, "box_keys": list(CHAIN_BOX_KEYS)},
+        "start": start_check(chain, frequencies),
+        "nominal": chain_check(choice.scenario, frequencies).as_dict(),
+        "grid": [{"factors": f, **c.as_dict()} for f, c in choice.corners],
+        "corners": {"count": len(checks), "all_stable": all(c.radius < 1 for c in checks),
+                    "max_spectral_radius": max(c.radius for c in checks),
+                    "min_disk_margin_tau_m": float(min(np.min(c.disk_margins) for c in checks)),
+                    "min_multiloop_disk_margin": min(c.multiloop_disk_margin for c in checks)},
+        "nonlinear": {**choice.nonlinear, "worst_rms_e": max(choice.nonlinear["worst_rms_e"]),
+                      "worst_rms_e_per_joint": choice.nonlinear["worst_rms_e"]},
+        "montecarlo": _box_study(choice.scenario, settings.box, mc_runs, settings.seed) if mc_runs else None,
+        "search": {"optimiser": "scipy.optimize.differential_evolution, per joint", "seed": settings.seed,
+                   "settings": settings.as_dict(), "evaluations": sum(s.evaluations for s in search.joints),
+                   "interrupted": search.interrupted},
+    }
+
+
+def chain_bode_comparison(start: ChainScenario, tuned: ChainScenario, path):
+    """PNG: |e[j]/tau_ext[j]| per joint and sigma_min(I + L) at the motor torques, sampled at
+    Ts, for the starting (dashed) and the tuned (solid) gains."""
+    from .plots import new_figure
+
+    w = tuning._frequency_grid(tuned.ts, 300)
+    fig = new_figure(path, figsize=(11, 4))
+    left, right = fig.subplots(1, 2)
+    for scenario, style, label in ((start, "--", "start"), (tuned, "-", "tuned")):
+        parts = linear_parts(scenario)
+        closed = linearize_chain(scenario, discrete=True, parts=parts)
+        gains = np.array([block(closed, frequency_response(closed, x), "tau_ext", "e") for x in w])
+        for j in range(scenario.n_joints):
+            left.loglog(w, np.abs(gains[:, j, j]), style, color=f"C{j % 10}", lw=1,
+                        label=f"e[{j}]/tau_ext[{j}]" if label == "tuned" else None)
+        loop = loop_responses(linearize_chain(scenario, discrete=True, open_at_tau_m=True, parts=parts), w)
+        right.loglog(w, np.linalg.svd(np.eye(scenario.n_joints) + loop, compute_uv=False)[:, -1], style, color="k",
+                     label=f"sigma_min(I + L), {label}")
+    left.set_ylabel("gain [rad/(N m)]")
+    left.set_title("closed loop, ISMC off (dashed: start)")
+    right.axhline(1.0, color="grey", lw=0.8, ls=":")
+    right.set_title("every loop broken at tau_m: return difference")
+    for ax in (left, right):
+        ax.set_xlabel("omega [rad/s]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{tuned.name}: starting against tuned gains, {tuned.n_joints} joints (sampled at Ts = {tuned.ts:g} s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    return path

@@ -1,0 +1,138 @@
+"""Tuning a robot (flexjoint.chain_tuning, docs/tuning.md "Robots with n joints"): each joint
+searched by the one-link tuner, the robot certified whole. One joint's robot check is the
+one-link tuner's check; one loop with the others closed is the state-space closure; the
+certificate's numbers are the ones its scenario gives when checked and simulated again."""
+
+import json
+
+import control
+import numpy as np
+import pytest
+
+import flexjoint
+from flexjoint import tuning
+from flexjoint.chain import simulate_chain
+from flexjoint.chain_analysis import frequency_response, joint_one_link, linearize_chain, loop_responses, one_loop
+from flexjoint.chain_tuning import (CHAIN_BOX_KEYS, at_chain_corner, chain_check, chain_corners, joint_free,
+                                    multiloop_disk_margin, search_joints)
+from flexjoint.cli import main
+from flexjoint.errors import ScenarioError
+from flexjoint.shipped import shipped_scenarios
+
+from conftest import one_joint_chain
+
+TWO_LINK = shipped_scenarios("n_joints") / "two_link.toml"
+PAPER = shipped_scenarios("paper") / "proposed_both.toml"
+SMALL = ["--free", "controller.link.kp", "--free", "controller.dob.cutoff", "--maxiter", "2", "--popsize", "3"]
+
+
+@pytest.fixture(scope="module")
+def two_link():
+    return flexjoint.load_scenario(TWO_LINK)
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune")
+    assert main(["tune", str(TWO_LINK), "--out", str(out), *SMALL, "--mc-runs", "8"]) == 0
+    return out, json.loads((out / "certificate.json").read_text()), flexjoint.load_scenario(out / "two_link_tuned.toml")
+
+
+def test_a_robots_tune_writes_each_joints_gains(tuned, two_link):
+    out, cert, scenario = tuned
+    assert (out / "bode.png").stat().st_size > 10_000
+    assert sorted(cert["gains"]) == sorted(f"joints[{j}].{k}" for j in range(2)
+                                           for k in ("controller.link.kp", "controller.dob.cutoff"))
+    for key, value in cert["gains"].items():
+        assert scenario.get(key) == pytest.approx(value, rel=1e-12)
+    # Only the free gains moved: the robot and the other gains are the start's.
+    for key in ("joints[1].K", "joints[0].mass", "controller.idapbc.Kd", "joints[0].controller.B0"):
+        assert scenario.get(key) == two_link.get(key)
+    assert [j["gains"] for j in cert["joints"]] == [
+        {k.partition(".")[2]: v for k, v in cert["gains"].items() if k.startswith(f"joints[{j}].")} for j in range(2)]
+
+
+def test_the_certificate_holds_what_it_states(tuned):
+    _, cert, scenario = tuned
+    c = cert["corners"]
+    assert c["count"] == 16 and c["all_stable"] and c["max_spectral_radius"] <= cert["constraints"]["max_spectral_radius"]
+    assert c["min_disk_margin_tau_m"] >= 0.5
+    # The multiloop margin bounds every loop's own (the perturbations of the others are zero there).
+    assert c["min_multiloop_disk_margin"] <= c["min_disk_margin_tau_m"] + 1e-9
+    assert cert["nonlinear"]["bounded"] and cert["montecarlo"]["runs"] == 8
+    # Checked again from the written scenario, one corner gives the certificate's numbers.
+    factors = cert["grid"][5]["factors"]
+    again = chain_check(at_chain_corner(scenario, factors), tuning._frequency_grid(scenario.ts, 120))
+    assert again.radius == pytest.approx(cert["grid"][5]["spectral_radius"], rel=1e-12)
+    np.testing.assert_allclose(again.disk_margins, cert["grid"][5]["disk_margins_tau_m"], rtol=1e-9)
+    # The nonlinear corner (a batch row) is the single run of that corner.
+    corner = cert["nonlinear"]["corners"][5]
+    assert corner["factors"] == factors
+    run = simulate_chain(at_chain_corner(scenario, factors), log=False)
+    assert run.metrics()["rms_e"] == corner["rms_e"]
+
+
+def test_a_corner_scales_the_robot_and_keeps_the_controllers_model(two_link):
+    corners = chain_corners(0.2)
+    assert len(corners) == 2 ** len(CHAIN_BOX_KEYS) and {v for c in corners for v in c.values()} == {0.8, 1.2}
+    corner = at_chain_corner(two_link, {"mass": 1.2, "K": 0.8, "D": 1.2, "B": 0.8})
+    for j in range(2):
+        assert corner.get(f"joints[{j}].K") == pytest.approx(0.8 * two_link.get(f"joints[{j}].K"), rel=1e-15)
+        assert corner.get(f"joints[{j}].mass") == pytest.approx(1.2 * two_link.get(f"joints[{j}].mass"), rel=1e-15)
+    nominal = flexjoint.Controller(two_link)
+    scaled = flexjoint.Controller(corner)
+    state = dict(t=0.1, q=[0.3, 0.1], dq=[0.0, 0.2], th=[0.31, 0.1], dth=[0.0, 0.0])
+    np.testing.assert_array_equal(scaled.step(**state), nominal.step(**state))
+
+
+def test_one_joints_robot_check_is_the_one_link_check():
+    one_link = flexjoint.load_scenario(PAPER)
+    grid = tuning._frequency_grid(one_link.get("sim.Ts"), 120)
+    single = tuning.linear_check(one_link, tuning.DESIGN_SENSOR, grid)
+    robot = chain_check(one_joint_chain(one_link), grid)
+    assert robot.radius == pytest.approx(single.radius, rel=1e-9)
+    assert robot.disk_margins[0] == pytest.approx(single.disk_margins["tau_m"], rel=1e-6)
+    assert robot.multiloop_disk_margin == pytest.approx(robot.disk_margins[0], rel=1e-12)
+
+
+def test_one_loop_is_the_state_space_with_the_others_closed(two_link):
+    loop = linearize_chain(two_link, discrete=True, open_at_tau_m=True)
+    a, b, c = (np.asarray(m) for m in (loop.A, loop.B, loop.C))
+    grid = np.array([0.3, 5.0, 80.0, 900.0])
+    responses = loop_responses(loop, grid)
+    for j, other in ((0, 1), (1, 0)):
+        closed = control.ss(a - b[:, [other]] @ c[[other], :], b[:, [j]], c[[j], :], 0, loop.dt)
+        expected = [frequency_response(closed, w)[0, 0] for w in grid]
+        np.testing.assert_allclose(one_loop(responses, j), expected, rtol=1e-9)
+
+
+def test_the_multiloop_margin_of_decoupled_loops_is_the_smallest_loops():
+    rng = np.random.default_rng(3)
+    loops = rng.normal(size=(50, 3)) + 1j * rng.normal(size=(50, 3))
+    responses = np.array([np.diag(l) for l in loops])
+    singles = [tuning.disk_margin(loops[:, j]) for j in range(3)]
+    assert multiloop_disk_margin(responses) == pytest.approx(min(singles), rel=1e-12)
+
+
+def test_the_dobs_order_is_refused_by_name(two_link):
+    settings = tuning.Settings(free=("controller.dob.order",))
+    with pytest.raises(ScenarioError, match=r"controller\.dob\.order cannot be tuned for a robot.*share one composition"):
+        search_joints(two_link, settings, lambda text: None)
+    default = joint_free(joint_one_link(two_link, 0), tuning.Settings())
+    assert "controller.dob.order" not in default and "controller.dob.cutoff" in default
+
+
+def test_ctrl_c_keeps_the_searched_joints_and_the_rest_start(two_link):
+    lines = []
+
+    def say(text):
+        lines.append(text)
+        if text.startswith("joint 0: generation 2"):
+            raise KeyboardInterrupt
+
+    settings = tuning.Settings(free=("controller.link.kp",), maxiter=20, popsize=3)
+    search = search_joints(two_link, settings, say)
+    assert search.interrupted and search.joints[0].generations == 2
+    assert not any(line.startswith("joint 1") for line in lines)
+    start = joint_one_link(two_link, 1).get("controller.link.kp")
+    assert [c.values for c in search.joints[1].candidates] == [{"controller.link.kp": start}]
