@@ -136,3 +136,10 @@ def test_ctrl_c_keeps_the_searched_joints_and_the_rest_start(two_link):
     assert not any(line.startswith("joint 1") for line in lines)
     start = joint_one_link(two_link, 1).get("controller.link.kp")
     assert [c.values for c in search.joints[1].candidates] == [{"controller.link.kp": start}]
+
+
+def test_a_joint_without_a_feasible_candidate_fails_by_name(capsys):
+    args = ["tune", str(TWO_LINK), "--free", "controller.link.kp", "--maxiter", "1", "--popsize", "2",
+            "--disk-margin", "1.99", "--mc-runs", "0"]
+    assert main(args) == 1
+    assert "joints[0]: no candidate met the one-link constraints" in capsys.readouterr().err

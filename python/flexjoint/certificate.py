@@ -31,11 +31,7 @@ from . import strictjson
 from .montecarlo import montecarlo
 from .chain import ChainScenario
 from .scenario import Scenario
-from .tuning import NONLINEAR_FACTOR
-
-
-class TuningFailed(RuntimeError):
-    """No candidate of the search passed the verification."""
+from .tuning import NONLINEAR_FACTOR, TuningFailed
 
 
 @dataclass
@@ -59,9 +55,13 @@ class Tuned:
                    f"{c['corners']['min_disk_margin_th_d']:.3g} (th_d)" if "min_disk_margin_th_d" in c["corners"] else
                    f"min disk margin {c['corners']['min_disk_margin_tau_m']:.3g} (each tau_m[j], the others closed), "
                    f"multiloop {c['corners']['min_multiloop_disk_margin']:.3g}")
+        peak = np.atleast_1d(c["nonlinear"]["worst_peak_tau_m"])
+        limits = np.atleast_1d(c["constraints"]["tau_max"])
+        limit = " (no actuator.tau_max: nothing limits it)" if all(t is None for t in limits) else ""
         return ["gains: " + ", ".join(f"{k} = {v:.6g}" for k, v in c["gains"].items()),
                 f"worst corner: predicted amplitude {c['objective']['worst_amplitude']:.3g} rad, nonlinear RMS e "
-                f"{c['nonlinear']['worst_rms_e']:.3g} rad; {margins}"]
+                f"{c['nonlinear']['worst_rms_e']:.3g} rad; {margins}",
+                "peak |tau_m| at the corners: " + ", ".join(f"{p:.4g}" for p in peak) + " N m" + limit]
 
 
 def _corner_batch(scenario: Scenario, box: float):
@@ -112,15 +112,16 @@ def _box_study(scenario: Scenario, box: float, n: int, seed: int) -> dict:
     return study.summary()
 
 
-def tune(scenario: Scenario, settings: tuning.Settings | None = None, mc_runs: int = 1000,
+def tune(scenario: Scenario | ChainScenario, settings: tuning.Settings | None = None, mc_runs: int = 1000,
          progress=None) -> Tuned:
     """Tunes the free gains of ``scenario`` and certifies the result (docs/tuning.md).
 
     Parameters
     ----------
-    scenario : Scenario
+    scenario : Scenario or ChainScenario
         The starting point: plant, disturbances, sample period, actuator limit and sensor of the
-        verification; its gains start the search.
+        verification; its gains start the search. A robot is searched joint by joint and
+        certified whole (:mod:`flexjoint.chain_tuning`).
     settings : tuning.Settings
         Free keys, box, margins, seed and search size.
     mc_runs : int

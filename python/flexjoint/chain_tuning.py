@@ -193,12 +193,12 @@ def _unsearched(joint, settings: tuning.Settings) -> tuning.Search:
 
 def ranked_sets(search: ChainSearch) -> list[list[tuning.Candidate]]:
     """The joints' feasible candidates, rank by rank: set r takes every joint's r-th best (its
-    last one where it has fewer). ScenarioError naming a joint with none."""
+    last one where it has fewer). TuningFailed naming a joint with none."""
     feasible = [[c for c in s.candidates if c.feasible][:search.settings.candidates] for s in search.joints]
     for j, found in enumerate(feasible):
         if not found:
-            raise ScenarioError(f"tune: joints[{j}]: no candidate met the one-link constraints; widen the free gains "
-                                "or relax --disk-margin/--decay")
+            raise tuning.TuningFailed(f"joints[{j}]: no candidate met the one-link constraints; widen the free gains "
+                                      "or relax --disk-margin/--decay")
     return [[found[min(r, len(found) - 1)] for found in feasible] for r in range(max(map(len, feasible)))]
 
 
@@ -269,7 +269,8 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoic
                       "worst_amplitude": float(np.max(per_joint_worst)), "per_joint": per_joint_worst.tolist()},
         "constraints": {"decay_per_s": settings.decay, "max_spectral_radius": math.exp(-settings.decay * ts),
                         "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
-                        "box": settings.box, "box_keys": list(CHAIN_BOX_KEYS)},
+                        "box": settings.box, "box_keys": list(CHAIN_BOX_KEYS),
+                        "tau_max": [s.problem.tau_max for s in search.joints]},
         "start": start_check(chain, frequencies),
         "nominal": chain_check(choice.scenario, frequencies).as_dict(),
         "grid": [{"factors": f, **c.as_dict()} for f, c in choice.corners],

@@ -57,6 +57,10 @@ INFEASIBLE = 1e3
 NONLINEAR_FACTOR = 10.0
 
 
+class TuningFailed(RuntimeError):
+    """No candidate of the search passed the verification."""
+
+
 def design_sensor(scenario: Scenario) -> tuple:
     """(count q, std q', count th, std th') of the scenario's sensor for T-eq. 51, or
     :data:`DESIGN_SENSOR` if its sensor is ideal. An angle's error is its encoder count, or 3 std

@@ -5,7 +5,9 @@ seeded differential evolution on the linearised sampled-data loop at the corners
 of M, mgl, K, D, B; requires stability with a decay margin, disk margins at the motor input and
 the motor reference, and a noise torque within the actuator limit; then verifies the best
 candidates on a grid inside the box and in nonlinear simulation at every corner, and runs a
-Monte Carlo over the box. Writes the tuned scenario, certificate.json and bode.png
+Monte Carlo over the box. A robot ([[joints]]) is searched joint by joint and verified whole,
+at the corners of a box of every joint's K, D, B and link mass, with each loop's disk margin
+taken with the other loops closed. Writes the tuned scenario, certificate.json and bode.png
 (docs/tuning.md). Ctrl-C during the search keeps the best candidate so far.
 """
 
@@ -27,7 +29,7 @@ def add_arguments(parser):
     add_set_argument(parser)
     parser.add_argument("--out", default=None, help="output folder (default: results/tune/<scenario name>)")
     parser.add_argument("--free", action="append", default=None, metavar="KEY",
-                        help="a gain to tune (repeatable; default: motor law, link PD, DOB order and cut-off)")
+                        help="a gain to tune (repeatable; default: motor law, link PD, DOB order and cut-off; for a robot, every joint's, without the DOB order)")
     parser.add_argument("--seed", type=non_negative_int, default=0, help="optimiser seed (default 0)")
     parser.add_argument("--box", type=float, default=0.2, help="half-width of the plant box, relative (default 0.2)")
     parser.add_argument("--disk-margin", type=float, default=0.5, help="least disk margin at tau_m and th_d (0.5)")
