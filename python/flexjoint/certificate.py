@@ -232,13 +232,12 @@ def write(result: Tuned, out: Path) -> list[Path]:
 def bode_comparison(start: Scenario, tuned: Scenario, path: Path) -> Path:
     """PNG: |e/tau_ext| and |e/tau_f| of the sampled-data loop (ISMC off), and |L| at the motor
     reference and at the motor input, for the starting and the tuned gains."""
-    from matplotlib.figure import Figure
-
     from .analysis import linearize
+    from .plots import finish_frequency_plot, new_figure
 
     ts = tuned.get("sim.Ts")
     w = tuning._frequency_grid(ts, 400)
-    fig = Figure(figsize=(12, 4))
+    fig = new_figure(path, figsize=(12, 4))
     axes = fig.subplots(1, 3)
     for scenario, style, label in ((start, "--", "start"), (tuned, "-", "tuned")):
         closed = linearize(scenario, discrete=True)
@@ -253,12 +252,7 @@ def bode_comparison(start: Scenario, tuned: Scenario, path: Path) -> Path:
     axes[0].set_title("closed loop, ISMC off [rad/(N m)]")
     axes[1].set_title("|L| broken at th_d")
     axes[2].set_title("|L| broken at tau_m")
-    for ax in axes:
-        ax.axhline(1.0, color="grey", lw=0.5) if ax is not axes[0] else None
-        ax.set_xlabel("omega [rad/s]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"{tuned.name}: starting against tuned gains (sampled at Ts = {ts:g} s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    return path
+    for ax in axes[1:]:
+        ax.axhline(1.0, color="grey", lw=0.5)
+    return finish_frequency_plot(fig, axes, f"{tuned.name}: starting against tuned gains (sampled at Ts = {ts:g} s)",
+                                 path, dpi=100)

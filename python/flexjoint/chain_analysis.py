@@ -388,7 +388,7 @@ def analyze_chain(chain: ChainScenario) -> ChainAnalysis:
 def chain_bode_plots(analysis: ChainAnalysis, path: str | Path) -> Path:
     """Writes a PNG: |e[j]/tau_ext[j]| per joint, the largest singular value of e/tau_ext, and the
     smallest singular value of I + L at the motor torques."""
-    from .plots import new_figure
+    from .plots import finish_frequency_plot, new_figure
 
     path = Path(path)
     w = np.logspace(-1, 4, 400)
@@ -406,12 +406,7 @@ def chain_bode_plots(analysis: ChainAnalysis, path: str | Path) -> Path:
     right.axhline(1.0, color="grey", lw=0.8, ls=":")
     right.set_title("every loop broken at tau_m: return difference")
     for ax in (left, right):
-        ax.set_xlabel("omega [rad/s]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
         for wd in analysis.gains:
             ax.axvline(wd, color="grey", lw=0.8, ls=":")
-    fig.suptitle(f"{analysis.scenario.name}: {n} joints linearised at rest (ISMC off)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    finish_frequency_plot(fig, (left, right), f"{analysis.scenario.name}: {n} joints linearised at rest (ISMC off)", path)
     return path

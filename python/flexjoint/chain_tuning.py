@@ -290,7 +290,7 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoic
 def chain_bode_comparison(start: ChainScenario, tuned: ChainScenario, path):
     """PNG: |e[j]/tau_ext[j]| per joint and sigma_min(I + L) at the motor torques, sampled at
     Ts, for the starting (dashed) and the tuned (solid) gains."""
-    from .plots import new_figure
+    from .plots import finish_frequency_plot, new_figure
 
     w = tuning._frequency_grid(tuned.ts, 300)
     fig = new_figure(path, figsize=(11, 4))
@@ -309,11 +309,5 @@ def chain_bode_comparison(start: ChainScenario, tuned: ChainScenario, path):
     left.set_title("closed loop, ISMC off (dashed: start)")
     right.axhline(1.0, color="grey", lw=0.8, ls=":")
     right.set_title("every loop broken at tau_m: return difference")
-    for ax in (left, right):
-        ax.set_xlabel("omega [rad/s]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.suptitle(f"{tuned.name}: starting against tuned gains, {tuned.n_joints} joints (sampled at Ts = {tuned.ts:g} s)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    return path
+    title = f"{tuned.name}: starting against tuned gains, {tuned.n_joints} joints (sampled at Ts = {tuned.ts:g} s)"
+    return finish_frequency_plot(fig, (left, right), title, path, dpi=100)

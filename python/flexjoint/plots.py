@@ -39,6 +39,18 @@ def new_figure(path=None, **kwargs):
     return plt.figure(**kwargs)
 
 
+def finish_frequency_plot(fig, axes, title: str, path, dpi: int = 110):
+    """Frequency axes' label, grid and legend, the figure's title; saved to ``path``."""
+    for ax in axes:
+        ax.set_xlabel("omega [rad/s]")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
 def _save(fig, path):
     fig.tight_layout()
     if path is not None:
