@@ -14,7 +14,7 @@ from flexjoint import tuning
 from flexjoint.chain import simulate_chain
 from flexjoint.chain_analysis import frequency_response, joint_one_link, linearize_chain, loop_responses, one_loop
 from flexjoint.chain_tuning import (CHAIN_BOX_KEYS, at_chain_corner, chain_check, chain_corners, joint_free,
-                                    multiloop_disk_margin, search_joints)
+                                    multiloop_disk_margin, ranked_sets, search_joints)
 from flexjoint.cli import main
 from flexjoint.errors import ScenarioError
 from flexjoint.shipped import shipped_scenarios
@@ -130,12 +130,15 @@ def test_ctrl_c_keeps_the_searched_joints_and_the_rest_start(two_link):
         if text.startswith("joint 0: generation 2"):
             raise KeyboardInterrupt
 
-    settings = tuning.Settings(free=("controller.link.kp",), maxiter=20, popsize=3)
-    search = search_joints(two_link, settings, say)
+    search = search_joints(two_link, tuning.Settings(maxiter=20, popsize=3), say)
     assert search.interrupted and search.joints[0].generations == 2
     assert not any(line.startswith("joint 1") for line in lines)
-    start = joint_one_link(two_link, 1).get("controller.link.kp")
-    assert [c.values for c in search.joints[1].candidates] == [{"controller.link.kp": start}]
+    joint = joint_one_link(two_link, 1)
+    start = {k: joint.get(k) for k in search.joints[1].problem.free}
+    assert [c.values for c in search.joints[1].candidates] == [start]
+    # The robot is then verified with the searched joint's candidates and the other's start.
+    sets = ranked_sets(search)
+    assert sets and all(s[1].values == start for s in sets) and all(s[0].feasible for s in sets)
 
 
 def test_a_joint_without_a_feasible_candidate_fails_by_name(capsys):

@@ -193,8 +193,10 @@ def _unsearched(joint, settings: tuning.Settings) -> tuning.Search:
 
 def ranked_sets(search: ChainSearch) -> list[list[tuning.Candidate]]:
     """The joints' feasible candidates, rank by rank: set r takes every joint's r-th best (its
-    last one where it has fewer). TuningFailed naming a joint with none."""
-    feasible = [[c for c in s.candidates if c.feasible][:search.settings.candidates] for s in search.joints]
+    last one where it has fewer; an unsearched joint's, its start). TuningFailed naming a joint with none."""
+    # A joint that Ctrl-C left unsearched keeps its starting gains, feasible or not.
+    feasible = [[c for c in s.candidates if c.feasible or s.generations == 0][:search.settings.candidates]
+                for s in search.joints]
     for j, found in enumerate(feasible):
         if not found:
             raise tuning.TuningFailed(f"joints[{j}]: no candidate met the one-link constraints; widen the free gains "
