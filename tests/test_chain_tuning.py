@@ -146,3 +146,21 @@ def test_a_joint_without_a_feasible_candidate_fails_by_name(capsys):
             "--disk-margin", "1.99", "--mc-runs", "0"]
     assert main(args) == 1
     assert "joints[0]: no candidate met the one-link constraints" in capsys.readouterr().err
+
+
+def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
+    import flexjoint.chain_tuning as chain_tuning
+
+    search = search_joints(two_link, tuning.Settings(maxiter=2, popsize=3), lambda text: None)
+    real, calls, lines = chain_tuning.corner_checks, [], []
+
+    def first_fails(*args):
+        calls.append(args)
+        if len(calls) == 1:
+            raise ScenarioError("two_link: no rest point of the closed loop found near q_d")
+        return real(*args)
+
+    monkeypatch.setattr(chain_tuning, "corner_checks", first_fails)
+    choice = chain_tuning.choose(two_link, search, lines.append)
+    assert "no rest point" in lines[0] and len(calls) >= 2
+    assert choice is not None and choice.candidates == ranked_sets(search)[len(calls) - 1]

@@ -221,7 +221,11 @@ def choose(chain: ChainScenario, search: ChainSearch, say) -> ChainChoice | None
     frequencies = tuning._frequency_grid(ts, search.settings.frequencies)
     for rank, candidates in enumerate(ranked_sets(search)):
         tuned = chain.with_values(joint_values(candidates))
-        corners = corner_checks(tuned, search.settings, frequencies)
+        try:
+            corners = corner_checks(tuned, search.settings, frequencies)
+        except (ScenarioError, np.linalg.LinAlgError) as e:  # no rest point: the set cannot be certified
+            say(f"joints' candidates of rank {rank + 1}: robot's linear corners fail ({e})")
+            continue
         linear_ok = len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(
             c.violation(search.settings, ts) == 0 for _, c in corners)
         nonlinear = nonlinear_corners(tuned, search.settings.box)
