@@ -454,7 +454,11 @@ def gain(sys: control.StateSpace, inp: str, out: str, omega: float) -> complex:
 def predicted_error_amplitude(scenario: Scenario, sys: control.StateSpace | None = None) -> float:
     """Steady-state amplitude of e for the scenario's sine disturbances, by superposition [rad].
 
-    Exact for one sine (or several at one frequency and phase); an upper bound otherwise.
+    The terms' magnitudes are added, not their phasors: exact for one sine, or for several whose
+    responses in e share one phase (same frequency, input and phase); an upper bound otherwise
+    (the paper's tau_f and tau_ext at 5 rad/s: 0.2758 rad, where their phasors add to 0.2744
+    rad). The tuner's objective (T-eq. 52) is this bound; a robot's amplitudes add phasors
+    (``chain_analysis.predicted_amplitudes``).
     """
     sys = linearize(scenario) if sys is None else sys
     return sum(amplitude * abs(gain(sys, inp, "e", omega)) for inp, amplitude, omega in sine_terms(scenario))
