@@ -13,7 +13,8 @@ import flexjoint
 from flexjoint import tuning
 from flexjoint.chain import simulate_chain
 from flexjoint.chain_analysis import frequency_response, joint_one_link, linearize_chain, loop_responses, one_loop
-from flexjoint.chain_tuning import (CHAIN_BOX_KEYS, at_chain_corner, chain_check, chain_corners, joint_free,
+from flexjoint.chain_tables import start_inertia
+from flexjoint.chain_tuning import (CHAIN_BOX_KEYS, at_chain_corner, chain_check, chain_corners, inertia_spans, joint_free,
                                     multiloop_disk_margin, ranked_sets, search_joints)
 from flexjoint.cli import main
 from flexjoint.errors import ScenarioError
@@ -164,3 +165,18 @@ def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
     choice = chain_tuning.choose(two_link, search, lines.append)
     assert "no rest point" in lines[0] and len(calls) >= 2
     assert choice is not None and choice.candidates == ranked_sets(search)[len(calls) - 1]
+
+
+def test_each_joints_inertia_box_reaches_down_to_the_other_joints_free(two_link):
+    m = np.asarray(start_inertia(two_link.raw))
+    spans = inertia_spans(two_link, 0.2)
+    for i, (low, high) in enumerate(spans):
+        o = [k for k in range(2) if k != i]
+        schur = m[i, i] - m[i, o] @ np.linalg.solve(m[np.ix_(o, o)], m[o, i])  # T-eq. 79
+        assert low == pytest.approx(0.8 * schur / m[i, i], rel=1e-12) and high == 1.2
+        assert schur < m[i, i]
+    # The search judges the joint at the span's ends.
+    search = search_joints(two_link, tuning.Settings(free=("controller.link.kp",), maxiter=1, popsize=1), lambda t: None)
+    assert {c["M"] for c in search.joints[0].problem.corners} == set(spans[0])
+    # One joint has no other joint to leave free: its box is the one-link box.
+    assert inertia_spans(one_joint_chain(flexjoint.load_scenario(PAPER)), 0.2) == [(0.8, 1.2)]

@@ -9,7 +9,7 @@ import copy
 
 from . import _core
 
-__all__ = ["GRAVITY", "JOINT_KEYS", "joint_scenario", "robot_of"]
+__all__ = ["GRAVITY", "JOINT_KEYS", "joint_scenario", "robot_of", "start_inertia"]
 
 #: Keys of a ``[[joints]]`` table that describe the joint, its link and its transmission (the
 #: rest of the table overrides the shared tables for that joint).
@@ -46,19 +46,29 @@ def _overlay(shared: dict, own: dict) -> dict:
     return out
 
 
+def _split(raw_scenario: dict) -> tuple[dict, list[dict]]:
+    """The shared tables, and each joint's own tables without its joint keys."""
+    shared = {k: v for k, v in raw_scenario.items() if k not in ("robot", "joints")}
+    return shared, [{k: v for k, v in t.items() if k not in JOINT_KEYS} for t in raw_scenario["joints"]]
+
+
+def start_inertia(raw_scenario: dict) -> list[list[float]]:
+    """M(q(0)), the chain's inertia matrix at the initial configuration."""
+    shared, tables = _split(raw_scenario)
+    q0 = [float(_overlay(shared, t).get("initial", {}).get("q", 0.0)) for t in tables]
+    zero = [0.0] * len(q0)
+    return _core.chain_dynamics(robot_of(raw_scenario), q0, zero, zero, zero)["M"]
+
+
 def joint_scenario(raw_scenario: dict, joint: int) -> dict:
     """Joint ``joint``'s one-link scenario, as the core reads it (``schema/joints.rs``): the
     shared tables overlaid by the joint's own tables, and ``[plant]`` M = M_ii(q(0)) (the
     chain's inertia matrix at the initial configuration), mgl = 0 (gravity is part of the DOB's
     lumped disturbance) and the joint's K, D, B. Its controller is the chain's controller of
     that joint (``flexjoint.Controller``), its disturbances the joint's."""
-    shared = {k: v for k, v in raw_scenario.items() if k not in ("robot", "joints")}
-    tables = [{k: v for k, v in t.items() if k not in JOINT_KEYS} for t in raw_scenario["joints"]]
-    q0 = [float(_overlay(shared, t).get("initial", {}).get("q", 0.0)) for t in tables]
-    n = len(q0)
-    robot = robot_of(raw_scenario)
-    m = _core.chain_dynamics(robot, q0, [0.0] * n, [0.0] * n, [0.0] * n)["M"]
+    shared, tables = _split(raw_scenario)
+    m = start_inertia(raw_scenario)
     scenario = _overlay(shared, tables[joint])
-    j = robot["joints"][joint]
+    j = robot_of(raw_scenario)["joints"][joint]
     scenario["plant"] = {"M": float(m[joint][joint]), "mgl": 0.0, "K": float(j["K"]), "D": float(j["D"]), "B": float(j["B"])}
     return scenario

@@ -8,7 +8,9 @@ Each joint is designed on its own and the robot is certified whole:
    disturbances and starting gains) over that joint's box of M, mgl, K, D, B. It is the split the
    controller makes: each joint's DOB takes gravity and the other joints' coupling into its
    lumped disturbance (docs/theory.md, "n joints"). It costs n one-link searches, where a joint
-   search would move n times the gains on a model n times larger.
+   search would move n times the gains on a model n times larger. The box's M reaches down to
+   the inertia the joint sees with every other joint free, 1/(M^-1)_ii (T-eq. 79): the other
+   joints' loops hold them somewhere between free and locked (M_ii).
 2. **The robot, at the 2^4 corners of its box** (every joint's K, D, B and every link's mass
    scaled by a common factor 1 +- box; the controllers keep their nominal models): the
    sampled-data loop linearised at rest with the ISMC off (T-eqs. 72-74) must decay at
@@ -39,6 +41,7 @@ from .chain import ChainScenario
 from .chain_analysis import (block, frequency_response, joint_one_link, linear_parts, linearize_chain, loop_responses,
                              one_loop, predicted_amplitudes, sine_phasors)
 from .chain_batch import _frozen_models
+from .chain_tables import start_inertia
 from .errors import ScenarioError
 from .montecarlo import montecarlo
 from .scenario import Scenario
@@ -58,6 +61,14 @@ def joint_free(joint: Scenario, settings: tuning.Settings) -> tuple:
                             "(blocks, laws, the DOB's order); allowed free keys are "
                             + ", ".join(k for k in tuning.RANGES if k not in SHARED_ONLY))
     return tuple(settings.free) or tuple(k for k in tuning.default_free(joint) if k not in SHARED_ONLY)
+
+
+def inertia_spans(chain: ChainScenario, box: float) -> list[tuple[float, float]]:
+    """Per joint, the (low, high) factors of its one-link M: from the inertia it sees with every
+    other joint free, 1/(M^-1)_ii, to M_ii, with the box beyond both (T-eq. 79), at q(0)."""
+    m = np.asarray(start_inertia(chain.raw))
+    free = 1.0 / np.diag(np.linalg.inv(m)) / np.diag(m)
+    return [(float(f) * (1 - box), 1 + box) for f in free]
 
 
 def chain_corners(box: float) -> list[dict]:
@@ -167,6 +178,7 @@ def search_joints(chain: ChainScenario, settings: tuning.Settings, say) -> Chain
     rest, which keep their starting gains."""
     settings.check()
     searches = []
+    spans = inertia_spans(chain, settings.box)
     for j in range(chain.n_joints):
         joint = joint_one_link(chain, j)
         joint_settings = replace(settings, free=joint_free(joint, settings))
@@ -177,15 +189,15 @@ def search_joints(chain: ChainScenario, settings: tuning.Settings, say) -> Chain
                     + ("" if best.feasible else " (no candidate meets the constraints yet)"))
 
         if searches and searches[-1].interrupted:
-            searches.append(_unsearched(joint, joint_settings))
+            searches.append(_unsearched(joint, joint_settings, {"M": spans[j]}))
             continue
-        searches.append(tuning.search(joint, joint_settings, per_generation))
+        searches.append(tuning.search(joint, joint_settings, per_generation, {"M": spans[j]}))
     return ChainSearch(searches, settings)
 
 
-def _unsearched(joint, settings: tuning.Settings) -> tuning.Search:
+def _unsearched(joint, settings: tuning.Settings, spans: dict) -> tuning.Search:
     """A joint the search did not reach: its starting gains, judged, as its only candidate."""
-    problem = tuning.Problem(joint, settings)
+    problem = tuning.Problem(joint, settings, spans)
     values = {k: joint.get(k) for k in problem.free}
     score, feasible, worst, _ = problem.judge(values)
     return tuning.Search([tuning.Candidate(values, score, feasible, worst)], 1, 0, True, settings, problem)
@@ -263,7 +275,8 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoic
     for j, (s, c) in enumerate(zip(search.joints, choice.candidates)):
         joints.append({"free": list(s.problem.free), "gains": c.values,
                        "start_gains": {k: s.problem.scenario.get(k) for k in s.problem.free},
-                       "one_link": {"worst_amplitude": c.worst_amplitude, "evaluations": s.evaluations,
+                       "one_link": {"worst_amplitude": c.worst_amplitude, "M_factors": list(s.problem.spans["M"]),
+                                    "evaluations": s.evaluations,
                                     "generations": s.generations, "interrupted": s.interrupted}})
     return {
         "scenario": chain.name,

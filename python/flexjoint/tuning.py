@@ -113,9 +113,11 @@ class Settings:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
 
 
-def corners(box: float) -> list[dict]:
-    """The 2^5 corners of the box: mismatch factors 1 +- box on M, mgl, K, D, B."""
-    return [dict(zip(BOX_KEYS, signs)) for signs in itertools.product((1 - box, 1 + box), repeat=len(BOX_KEYS))]
+def corners(box: float, spans: dict | None = None) -> list[dict]:
+    """The 2^5 corners of the box: mismatch factors 1 +- box on M, mgl, K, D, B, or the
+    (low, high) factors ``spans`` gives a key."""
+    ends = [(spans or {}).get(k, (1 - box, 1 + box)) for k in BOX_KEYS]
+    return [dict(zip(BOX_KEYS, f)) for f in itertools.product(*ends)]
 
 
 def interior_grid(box: float) -> list[dict]:
@@ -228,7 +230,7 @@ class Search:
 class Problem:
     """The tuning problem of one scenario: encoding of the free gains and the penalised objective."""
 
-    def __init__(self, scenario: Scenario, settings: Settings):
+    def __init__(self, scenario: Scenario, settings: Settings, spans: dict | None = None):
         self.scenario = scenario
         self.settings = settings
         self.free = list(settings.free) or default_free(scenario)
@@ -242,7 +244,8 @@ class Problem:
         self.ts = scenario.get("sim.Ts")
         self.tau_max = scenario.get("actuator.tau_max")
         self.noise = design_sensor(scenario)
-        self.corners = corners(settings.box)
+        self.spans = spans or {}
+        self.corners = corners(settings.box, spans)
         self.frequencies = _frequency_grid(self.ts, settings.frequencies)
         self.evaluations = 0
         self.best: list[Candidate] = []
@@ -313,13 +316,14 @@ class Problem:
         del self.best[4 * self.settings.candidates:]
 
 
-def search(scenario: Scenario, settings: Settings, progress=None) -> Search:
+def search(scenario: Scenario, settings: Settings, progress=None, spans: dict | None = None) -> Search:
     """Runs the seeded differential evolution; Ctrl-C stops it and keeps the best so far.
 
-    ``progress(generation, maxiter, best_score)`` is called once per generation.
+    ``progress(generation, maxiter, best_score)`` is called once per generation; ``spans``
+    widens the box of some keys (:func:`corners`).
     """
     settings.check()
-    problem = Problem(scenario, settings)
+    problem = Problem(scenario, settings, spans)
     generation = [0]
 
     def callback(intermediate_result):
