@@ -4,6 +4,7 @@ one-link tuner's check; one loop with the others closed is the state-space closu
 certificate's numbers are the ones its scenario gives when checked and simulated again."""
 
 import json
+from dataclasses import replace
 
 import control
 import numpy as np
@@ -128,11 +129,11 @@ def test_ctrl_c_keeps_the_searched_joints_and_the_rest_start(two_link):
 
     def say(text):
         lines.append(text)
-        if text.startswith("joint 0: generation 2"):
+        if text.startswith("joint 0: generation 4"):
             raise KeyboardInterrupt
 
     search = search_joints(two_link, tuning.Settings(maxiter=20, popsize=3), say)
-    assert search.interrupted and search.joints[0].generations == 2
+    assert search.interrupted and search.joints[0].generations == 4
     assert not any(line.startswith("joint 1") for line in lines)
     joint = joint_one_link(two_link, 1)
     start = {k: joint.get(k) for k in search.joints[1].problem.free}
@@ -152,7 +153,10 @@ def test_a_joint_without_a_feasible_candidate_fails_by_name(capsys):
 def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
     import flexjoint.chain_tuning as chain_tuning
 
-    search = search_joints(two_link, tuning.Settings(maxiter=2, popsize=3), lambda text: None)
+    # Two sets of candidates, both the starting gains (which pass the robot's checks).
+    settings = tuning.Settings(free=("controller.link.kp",))
+    starts = [chain_tuning._unsearched(joint_one_link(two_link, j), settings, {}) for j in range(2)]
+    search = chain_tuning.ChainSearch([replace(s, candidates=s.candidates * 2) for s in starts], settings)
     real, calls, lines = chain_tuning.corner_checks, [], []
 
     def first_fails(*args):
@@ -164,7 +168,7 @@ def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
     monkeypatch.setattr(chain_tuning, "corner_checks", first_fails)
     choice = chain_tuning.choose(two_link, search, lines.append)
     assert "no rest point" in lines[0] and len(calls) >= 2
-    assert choice is not None and choice.candidates == ranked_sets(search)[len(calls) - 1]
+    assert len(calls) == 2 and choice is not None and choice.candidates == ranked_sets(search)[1]
 
 
 def test_each_joints_inertia_box_reaches_down_to_the_other_joints_free(two_link):

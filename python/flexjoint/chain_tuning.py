@@ -242,10 +242,13 @@ def choose(chain: ChainScenario, search: ChainSearch, say) -> ChainChoice | None
             c.violation(search.settings, ts) == 0 for _, c in corners)
         nonlinear = nonlinear_corners(tuned, search.settings.box)
         predicted = np.max([c.amplitudes for _, c in corners], axis=0)
-        settles = bool(np.all(np.asarray(nonlinear["worst_rms_e"]) <= tuning.NONLINEAR_FACTOR * predicted))
+        far = np.flatnonzero(np.asarray(nonlinear["worst_rms_e"]) > tuning.NONLINEAR_FACTOR * predicted)
+        settles = far.size == 0
         say(f"joints' candidates of rank {rank + 1}: robot's linear corners {'pass' if linear_ok else 'fail'}, "
             f"nonlinear corners {'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e "
-            f"{max(nonlinear['worst_rms_e']):.3g} rad (predicted amplitude {np.max(predicted):.3g} rad)")
+            f"{max(nonlinear['worst_rms_e']):.3g} rad (predicted amplitude {np.max(predicted):.3g} rad)"
+            + ("" if settles or not nonlinear["bounded"] else
+               f"; joints {', '.join(map(str, far))}: RMS e above {tuning.NONLINEAR_FACTOR:g} x their predicted amplitude"))
         if linear_ok and nonlinear["bounded"] and settles:
             return ChainChoice(candidates, tuned, corners, nonlinear)
     return None
