@@ -5,7 +5,7 @@
 //! the parent without its zero row and column ([`super::articulated`]).
 
 use super::articulated::Reduced;
-use super::blocks::{dot, Articulated, Spatial};
+use super::blocks::{dot, Spatial};
 use super::fold::Frame;
 use super::{Chain, Joints, MAX_JOINTS};
 use crate::lane::{sin_cos, Lane, Wide};
@@ -19,32 +19,75 @@ use crate::lane::{sin_cos, Lane, Wide};
 #[inline(never)]
 pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
-    let x = frames(chain, q);
-    let (c, mut inertia, mut bias) = outward(chain, &x, dq);
-    let (mut u_column, mut d, mut u) = ([Spatial::ZERO; MAX_JOINTS], [1.0; MAX_JOINTS], [0.0; MAX_JOINTS]);
-    for i in (0..n).rev() {
+    let mut links = [Link::ZERO; MAX_JOINTS];
+    frames(chain, q, &mut links);
+    outward(chain, dq, &mut links[..n]);
+    let mut pivots = [Pivot::ZERO; MAX_JOINTS];
+    inward(chain, tau, &links[..n], &mut pivots[..n]);
+    accelerations(chain, &links[..n], &pivots[..n])
+}
+
+/// What the first outward pass leaves each joint: its frame X_i, c_i and its link's bias force
+/// v_i x* I_i v_i (T-eq. 67).
+#[derive(Clone, Copy)]
+struct Link {
+    x: Frame,
+    c: Spatial,
+    bias: Spatial,
+}
+
+impl Link {
+    const ZERO: Link = Link { x: Frame { rotation: [[0.0; 3]; 3], translation: [0.0; 3] }, c: Spatial::ZERO, bias: Spatial::ZERO };
+}
+
+/// What the inward pass leaves each joint for the accelerations: U = I^A e_z, d = U_z and
+/// u = tau - p^A_z (T-eq. 67).
+#[derive(Clone, Copy)]
+struct Pivot {
+    u_column: Spatial,
+    d: f64,
+    u: f64,
+}
+
+impl Pivot {
+    const ZERO: Pivot = Pivot { u_column: Spatial::ZERO, d: 1.0, u: 0.0 };
+}
+
+/// The inward pass (T-eq. 67): each link's articulated inertia I^A and bias force p^A, its own
+/// plus what its child passes, carried from the tip to the base (a serial chain: only the
+/// child's are needed, none kept).
+#[inline(always)]
+fn inward(chain: &Chain, tau: &[f64], links: &[Link], pivots: &mut [Pivot]) {
+    let folded = chain.folded();
+    let last = links.len() - 1;
+    let (mut inertia, mut bias) = (folded[last].blocks, links[last].bias);
+    for i in (0..links.len()).rev() {
         // U = I^A e_z, d = S^T U, u = tau - S^T p^A (T-eq. 67).
-        u_column[i] = inertia[i].column_z();
-        d[i] = u_column[i].angular[2];
-        u[i] = tau[i] - bias[i].angular[2];
+        let u_column = inertia.column_z();
+        let pivot = Pivot { u_column, d: u_column.angular[2], u: tau[i] - bias.angular[2] };
+        pivots[i] = pivot;
         if i > 0 {
-            let inverse = 1.0 / d[i];
-            let scaled = scale(u_column[i], inverse);
-            let articulated = Reduced::of(&inertia[i], u_column[i], scaled);
+            let scaled = scale(u_column, 1.0 / pivot.d);
+            let articulated = Reduced::of(&inertia, u_column, scaled);
             // p^A + I^a c + U u / d, passed to the parent (T-eq. 67).
-            let passed = bias[i].add(articulated.times_xy(c[i])).add(scale(scaled, u[i]));
-            let parent = x[i].force_to_parent(passed);
-            bias[i - 1] = bias[i - 1].add(parent);
-            inertia[i - 1].add_assign(&articulated.to_parent(&x[i]));
+            let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, pivot.u));
+            bias = links[i - 1].bias.add(links[i].x.force_to_parent(passed));
+            inertia = folded[i - 1].blocks;
+            inertia.add_assign(&articulated.to_parent(&links[i].x));
         }
     }
+}
+
+/// The second outward pass (T-eq. 67): q''_i = (u_i - U_i^T (X_i a_i-1 + c_i)) / d_i and
+/// a_i = X_i a_i-1 + c_i + S q''_i; the base accelerates at -g, which puts every link under
+/// gravity (as in RNEA).
+#[inline(always)]
+fn accelerations(chain: &Chain, links: &[Link], pivots: &[Pivot]) -> Joints {
     let mut ddq = [0.0; MAX_JOINTS];
     let mut a = Spatial { angular: [0.0; 3], linear: [-chain.gravity.x, -chain.gravity.y, -chain.gravity.z] };
-    for i in 0..n {
-        // q''_i = (u_i - U_i^T (X_i a_i-1 + c_i)) / d_i, a_i = X_i a_i-1 + c_i + S q''_i (T-eq. 67);
-        // the base accelerates at -g, which puts every link under gravity (as in RNEA).
-        a = x[i].motion_to_child(a).add(c[i]);
-        ddq[i] = (u[i] - dot(u_column[i].angular, a.angular) - dot(u_column[i].linear, a.linear)) / d[i];
+    for (i, (link, pivot)) in links.iter().zip(pivots).enumerate() {
+        a = link.x.motion_to_child(a).add(link.c);
+        ddq[i] = (pivot.u - dot(pivot.u_column.angular, a.angular) - dot(pivot.u_column.linear, a.linear)) / pivot.d;
         a.angular[2] += ddq[i];
     }
     ddq
@@ -57,37 +100,29 @@ fn scale(s: Spatial, k: f64) -> Spatial {
     Spatial { angular: [w[0] * k, w[1] * k, w[2] * k], linear: [v[0] * k, v[1] * k, v[2] * k] }
 }
 
-/// Each joint's folded frame at `q` (T-eq. 77), the sines and cosines of all joints at once as
-/// the lanes of one [`Wide`] (the crate's sine, the same bits as one at a time).
+/// Each joint's folded frame at `q` (T-eq. 77) into `links`, the sines and cosines of all joints
+/// at once as the lanes of one [`Wide`] (the crate's sine, the same bits as one at a time).
 #[inline(always)]
-fn frames(chain: &Chain, q: &[f64]) -> [Frame; MAX_JOINTS] {
+fn frames(chain: &Chain, q: &[f64], links: &mut [Link; MAX_JOINTS]) {
     let n = chain.n();
     let mut angles = Wide([0.0; MAX_JOINTS]);
     angles.0[..n].copy_from_slice(&q[..n]);
     let (sin, cos) = sin_cos(angles);
-    let folded = chain.folded();
-    let mut frames = [Frame { rotation: folded[0].origin, translation: folded[0].translation }; MAX_JOINTS];
-    for i in 0..n {
-        frames[i] = folded[i].frame(sin.lane(i), cos.lane(i));
+    for (i, (link, folded)) in links.iter_mut().zip(chain.folded()).enumerate().take(n) {
+        link.x = folded.frame(sin.lane(i), cos.lane(i));
     }
-    frames
 }
 
 /// The outward pass (T-eq. 67): v_i = X_i v_i-1 + e_z q'_i, c_i = v_i x e_z q'_i, and each link's
-/// inertia I_i and bias force v_i x* I_i v_i, the start of its articulated inertia and bias.
+/// bias force v_i x* I_i v_i, the start of its articulated bias (its inertia's start is the
+/// link's own, [`Folded::blocks`](super::fold::Folded)).
 #[inline(always)]
-fn outward(chain: &Chain, x: &[Frame; MAX_JOINTS], dq: &[f64]) -> ([Spatial; MAX_JOINTS], [Articulated; MAX_JOINTS], [Spatial; MAX_JOINTS]) {
-    let folded = chain.folded();
-    let mut c = [Spatial::ZERO; MAX_JOINTS];
-    let mut inertia = [folded[0].blocks; MAX_JOINTS];
-    let mut bias = [Spatial::ZERO; MAX_JOINTS];
+fn outward(chain: &Chain, dq: &[f64], links: &mut [Link]) {
     let mut v = Spatial::ZERO;
-    for i in 0..chain.n() {
-        v = x[i].motion_to_child(v);
-        v.angular[2] += dq[i];
-        c[i] = v.cross_z(dq[i]);
-        inertia[i] = folded[i].blocks;
-        bias[i] = v.cross_force(folded[i].body.times(v));
+    for ((link, folded), &dq) in links.iter_mut().zip(chain.folded()).zip(dq) {
+        v = link.x.motion_to_child(v);
+        v.angular[2] += dq;
+        link.c = v.cross_z(dq);
+        link.bias = v.cross_force(folded.body.times(v));
     }
-    (c, inertia, bias)
 }
