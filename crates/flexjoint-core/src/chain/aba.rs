@@ -16,31 +16,8 @@ use crate::lane::{sin_cos, Lane, Wide};
 /// Never inlined: the loop evaluates it at four RK4 stages, and four inlined copies made one
 /// function that took the compiler many minutes, for a call that costs nothing beside the
 /// algorithm.
-///
-/// Where the processor has AVX, the same code compiled for it: the same operations in the same
-/// order (no fused multiply-adds, no vectors), so the same bits, but in AVX's three-operand
-/// form, which spares the register copies that SSE2's two-operand form needs to keep an operand.
 #[inline(never)]
 pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    #[cfg(all(target_arch = "x86_64", feature = "std"))]
-    if std::is_x86_feature_detected!("avx") {
-        // SAFETY: the processor has AVX (checked just above).
-        return unsafe { aba_avx(chain, q, dq, tau) };
-    }
-    passes(chain, q, dq, tau)
-}
-
-/// [`passes`] compiled with AVX enabled (see [`aba`]).
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx")]
-fn aba_avx(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    passes(chain, q, dq, tau)
-}
-
-/// The three passes of the articulated-body algorithm (T-eq. 67), each writing into the
-/// per-joint buffers of the next.
-#[inline(always)]
-fn passes(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
     let mut links = [Link::ZERO; MAX_JOINTS];
     frames(chain, q, &mut links);

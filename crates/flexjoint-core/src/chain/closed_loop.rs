@@ -148,43 +148,8 @@ impl ChainLoop {
         }
     }
 
-    /// [`ChainLoop::advance`] with the measurement `sensor`. Where the processor has AVX, the
-    /// loop compiled for it: the same operations in the same order (no fused multiply-adds, no
-    /// vectors), so the same bits, in AVX's three-operand form, which spares the register copies
-    /// of SSE2's two-operand form (the chain's ABA does the same, [`super::aba::aba`]).
+    /// [`ChainLoop::advance`] with the measurement `sensor`, with the joints' friction or none.
     fn advance_with<S: Sense<JointLanes>, R: Recorder<JointLanes>>(
-        &self,
-        data: &mut Data<JointLanes>,
-        sensor: &mut S,
-        recorder: &mut R,
-        until: usize,
-        divergence: &mut Option<(usize, Divergence)>,
-    ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx") {
-            // SAFETY: the processor has AVX (checked just above).
-            return unsafe { self.periods_avx(data, sensor, recorder, until, divergence) };
-        }
-        self.periods(data, sensor, recorder, until, divergence)
-    }
-
-    /// [`ChainLoop::periods`] compiled with AVX enabled (see [`ChainLoop::advance_with`]).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    fn periods_avx<S: Sense<JointLanes>, R: Recorder<JointLanes>>(
-        &self,
-        data: &mut Data<JointLanes>,
-        sensor: &mut S,
-        recorder: &mut R,
-        until: usize,
-        divergence: &mut Option<(usize, Divergence)>,
-    ) {
-        self.periods(data, sensor, recorder, until, divergence)
-    }
-
-    /// The loop's periods with the joints' friction or none.
-    #[inline(always)]
-    fn periods<S: Sense<JointLanes>, R: Recorder<JointLanes>>(
         &self,
         data: &mut Data<JointLanes>,
         sensor: &mut S,
