@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import flexjoint
-from flexjoint import tuning
+from flexjoint import chain_tuning, tuning
 from flexjoint.chain import simulate_chain
 from flexjoint.chain_analysis import frequency_response, joint_one_link, linearize_chain, loop_responses, one_loop
 from flexjoint.chain_tables import start_inertia
@@ -64,7 +64,7 @@ def test_the_certificate_holds_what_it_states(tuned):
     assert cert["nonlinear"]["bounded"] and cert["montecarlo"]["runs"] == 8
     # Checked again from the written scenario, one corner gives the certificate's numbers.
     factors = cert["grid"][5]["factors"]
-    again = chain_check(at_chain_corner(scenario, factors), tuning._frequency_grid(scenario.ts, 120))
+    again = chain_check(at_chain_corner(scenario, factors), tuning.frequency_grid(scenario.ts, 120))
     assert again.radius == pytest.approx(cert["grid"][5]["spectral_radius"], rel=1e-12)
     np.testing.assert_allclose(again.disk_margins, cert["grid"][5]["disk_margins_tau_m"], rtol=1e-9)
     # The nonlinear corner (a batch row) is the single run of that corner.
@@ -89,7 +89,7 @@ def test_a_corner_scales_the_robot_and_keeps_the_controllers_model(two_link):
 
 def test_one_joints_robot_check_is_the_one_link_check():
     one_link = flexjoint.load_scenario(PAPER)
-    grid = tuning._frequency_grid(one_link.get("sim.Ts"), 120)
+    grid = tuning.frequency_grid(one_link.get("sim.Ts"), 120)
     single = tuning.linear_check(one_link, tuning.DESIGN_SENSOR, grid)
     robot = chain_check(one_joint_chain(one_link), grid)
     assert robot.radius == pytest.approx(single.radius, rel=1e-9)
@@ -150,13 +150,21 @@ def test_a_joint_without_a_feasible_candidate_fails_by_name(capsys):
     assert "joints[0]: no candidate met the one-link constraints" in capsys.readouterr().err
 
 
-def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
-    import flexjoint.chain_tuning as chain_tuning
-
-    # Two sets of candidates, both the starting gains (which pass the robot's checks).
+def _two_sets(two_link) -> chain_tuning.ChainSearch:
+    """Two sets of candidates that pass the robot's checks: the starting link kp, and 0.9 x it."""
     settings = tuning.Settings(free=("controller.link.kp",))
     starts = [chain_tuning._unsearched(joint_one_link(two_link, j), settings, {}) for j in range(2)]
-    search = chain_tuning.ChainSearch([replace(s, candidates=s.candidates * 2) for s in starts], settings)
+
+    def softer(s):
+        values = {k: 0.9 * v for k, v in s.candidates[0].values.items()}
+        return tuning.Candidate(values, *s.problem.judge(values)[:3])
+
+    return chain_tuning.ChainSearch([replace(s, candidates=[s.candidates[0], softer(s)], path=[])
+                                     for s in starts], settings)
+
+
+def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
+    search = _two_sets(two_link)
     real, calls, lines = chain_tuning.corner_checks, [], []
 
     def first_fails(*args):
@@ -167,8 +175,45 @@ def test_a_set_without_a_rest_point_is_skipped_not_fatal(two_link, monkeypatch):
 
     monkeypatch.setattr(chain_tuning, "corner_checks", first_fails)
     choice = chain_tuning.choose(two_link, search, lines.append)
-    assert "no rest point" in lines[0] and len(calls) >= 2
-    assert len(calls) == 2 and choice is not None and choice.candidates == ranked_sets(search)[1]
+    assert "no rest point" in lines[0] and len(calls) == 2
+    assert choice is not None and choice.label == "rank 2" and choice.candidates == ranked_sets(search)[1]
+
+
+def test_the_choice_is_the_passing_set_the_robot_tracks_best(two_link):
+    search = _two_sets(two_link)
+    sets = chain_tuning.candidate_sets(search)
+    assert [label for label, _ in sets] == ["rank 1", "rank 2"]  # the paths' sets are the ranks' (deduplicated)
+    grid = tuning.frequency_grid(two_link.ts, search.settings.frequencies)
+    judged = [chain_tuning.judge_set(two_link, label, c, search.settings, grid) for label, c in sets]
+    assert all(j.passed for j in judged) and judged[0].score != judged[1].score
+    choice = chain_tuning.choose(two_link, search, lambda text: None)
+    assert choice.label == min(judged, key=lambda j: j.score).label
+    # Held and moving runs differ only in the reference: held, the RMS e is within the prediction's factor.
+    predicted = np.max([c.amplitudes for _, c in choice.corners], axis=0)
+    assert np.all(np.asarray(choice.held["worst_rms_e"]) <= tuning.NONLINEAR_FACTOR * predicted)
+
+
+def test_the_held_reference_is_the_rest_point_the_linear_check_describes(two_link):
+    held = chain_tuning.held_reference(two_link)
+    run = simulate_chain(held, log=True)
+    for j in range(2):
+        steady = held.get(f"joints[{j}].reference.q_d")
+        assert isinstance(steady, float) and np.all(run[f"q_d[{j}]"] == steady)
+    grid = tuning.frequency_grid(two_link.ts, 60)
+    a, b = chain_check(two_link, grid), chain_check(held, grid)
+    assert a.radius == b.radius and np.array_equal(a.amplitudes, b.amplitudes)
+
+
+def test_the_search_paths_run_from_the_first_feasible_design_to_the_best(two_link):
+    settings = tuning.Settings(free=("controller.link.kp", "controller.dob.cutoff"), maxiter=3, popsize=3)
+    search = search_joints(two_link, settings, lambda text: None)
+    for s in search.joints:
+        assert s.path and all(c.feasible for c in s.path)
+        assert s.path[-1].values == s.candidates[0].values
+        assert all(a.score >= b.score for a, b in zip(s.path, s.path[1:]))
+    steps = chain_tuning.path_sets(search)
+    assert len(steps) == max(len(s.path) for s in search.joints)
+    assert [c.values for c in steps[-1]] == [s.candidates[0].values for s in search.joints]
 
 
 def test_each_joints_inertia_box_reaches_down_to_the_other_joints_free(two_link):

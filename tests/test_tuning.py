@@ -17,7 +17,7 @@ PAPER = ROOT / "scenarios" / "paper" / "proposed_both.toml"
 
 def test_disk_margin_is_python_controls():
     s = fj.load_scenario(PAPER)
-    w = tuning._frequency_grid(s.get("sim.Ts"), 300)
+    w = tuning.frequency_grid(s.get("sim.Ts"), 300)
     for at in analysis.BREAK_POINTS:
         loop = analysis.broken_loop(s, at, discrete=True)
         reference = control.disk_margins(loop, w)[0]

@@ -58,9 +58,11 @@ class Tuned:
         peak = np.atleast_1d(c["nonlinear"]["worst_peak_tau_m"])
         limits = np.atleast_1d(c["constraints"]["tau_max"])
         limit = " (no actuator.tau_max: nothing limits it)" if all(t is None for t in limits) else ""
+        nonlinear = (f"nonlinear RMS e {c['nonlinear_held']['worst_rms_e']:.3g} rad with the references held, "
+                     f"{c['nonlinear']['worst_rms_e']:.3g} rad with the scenario's ({c['set']})"
+                     if "nonlinear_held" in c else f"nonlinear RMS e {c['nonlinear']['worst_rms_e']:.3g} rad")
         return ["gains: " + ", ".join(f"{k} = {v:.6g}" for k, v in c["gains"].items()),
-                f"worst corner: predicted amplitude {c['objective']['worst_amplitude']:.3g} rad, nonlinear RMS e "
-                f"{c['nonlinear']['worst_rms_e']:.3g} rad; {margins}",
+                f"worst corner: predicted amplitude {c['objective']['worst_amplitude']:.3g} rad, {nonlinear}; {margins}",
                 "peak |tau_m| at the corners: " + ", ".join(f"{p:.4g}" for p in peak) + " N m" + limit]
 
 
@@ -236,7 +238,7 @@ def bode_comparison(start: Scenario, tuned: Scenario, path: Path) -> Path:
     from .plots import finish_frequency_plot, new_figure
 
     ts = tuned.get("sim.Ts")
-    w = tuning._frequency_grid(ts, 400)
+    w = tuning.frequency_grid(ts, 400)
     fig = new_figure(path, figsize=(12, 4))
     axes = fig.subplots(1, 3)
     for scenario, style, label in ((start, "--", "start"), (tuned, "-", "tuned")):

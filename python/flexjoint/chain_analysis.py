@@ -18,7 +18,6 @@ from pathlib import Path
 
 import control
 import numpy as np
-import scipy.optimize
 
 from . import _core
 from .analysis import _build, _check_linear_scope, _steady, _zoh
@@ -85,37 +84,68 @@ def _transmissions(chain: ChainScenario) -> tuple[np.ndarray, np.ndarray, np.nda
     return tuple(np.array([j[name] for j in joints], dtype=float) for name in ("K", "D", "B"))
 
 
-def rest_point(chain: ChainScenario, joints: list[Scenario], controllers: list[JointController]) -> dict:
-    """The closed loop at rest for the steady references and disturbances (T-eq. 73): per
-    joint, the link K (th - q) + tau_ext = g(q), the motor tau_m + tau_f = K (th - q), and the
-    continuous controller's states at rest, A x_c + B u = 0 (the DOB fed the command is an
-    integrator, which holds q = q_d), solved for (q, th, x_c)."""
+#: Newton steps of the rest point, and its normwise backward error at convergence.
+REST_STEPS, REST_TOLERANCE = 30, 1e-12
+
+
+def _rest_equations(chain: ChainScenario, joints: list[Scenario], controllers: list[JointController]):
+    """The rest equations of T-eq. 73 as lin z + const - (g(q), 0, ...) = 0, with z = (q, th,
+    x_c of every joint): affine but for gravity. Rows: the links, the motors, the controllers."""
     n = chain.n_joints
     k, _, _ = _transmissions(chain)
     q_d = np.array([_steady(s, "reference.q_d") for s in joints])
     tau_f = np.array([_steady(s, "disturbance.tau_f") for s in joints])
     tau_ext = np.array([_steady(s, "disturbance.tau_ext") for s in joints])
-    sizes = [c.a.shape[0] for c in controllers]
-    cuts = np.cumsum([2 * n] + sizes)[:-1]
+    size = 2 * n + sum(c.a.shape[0] for c in controllers)
+    lin, const = np.zeros((size, size)), np.zeros(size)
+    start = 2 * n
+    for j, c in enumerate(controllers):
+        x = slice(start, start + c.a.shape[0])
+        start = x.stop
+        q, th = j, n + j  # columns; u = (q, q', th, th', q_d), the velocities 0 at rest
+        lin[j, q], lin[j, th], const[j] = -k[j], k[j], tau_ext[j]  # link: K (th - q) + tau_ext = g(q)
+        lin[n + j, x] = c.c[0]  # motor: tau_m + tau_f = K (th - q)
+        lin[n + j, q] = c.d[0, 0] + k[j]
+        lin[n + j, th] = c.d[0, 2] - k[j]
+        const[n + j] = c.d[0, 4] * q_d[j] + tau_f[j]
+        lin[x, x], lin[x, q], lin[x, th], const[x] = c.a, c.b[:, 0], c.b[:, 2], c.b[:, 4] * q_d[j]  # A x_c + B u = 0
+    z0 = np.concatenate([q_d, q_d + (dynamics_at(chain, q_d)["g"] - tau_ext) / k, np.zeros(size - 2 * n)])
+    return lin, const, q_d, z0
 
-    def outputs(z):
-        q, th, states = z[:n], z[n:2 * n], np.split(z[2 * n:], cuts[1:] - 2 * n) if sizes else [[]] * n
-        u = [np.array([q[j], 0.0, th[j], 0.0, q_d[j]]) for j in range(n)]
-        rates = [c.a @ x + c.b @ uj for c, x, uj in zip(controllers, states, u)]
-        out = np.array([c.c @ x + c.d @ uj for c, x, uj in zip(controllers, states, u)])  # (tau_m, th_d) per joint
-        return q, th, rates, out
 
-    def residual(z):
-        q, th, rates, out = outputs(z)
-        g = dynamics_at(chain, q)["g"]
-        return np.concatenate([k * (th - q) + tau_ext - g, out[:, 0] + tau_f - k * (th - q), *rates])
+def rest_point(chain: ChainScenario, joints: list[Scenario], controllers: list[JointController]) -> dict:
+    """The closed loop at rest for the steady references and disturbances (T-eq. 73): per
+    joint, the link K (th - q) + tau_ext = g(q), the motor tau_m + tau_f = K (th - q), and the
+    continuous controller's states at rest, A x_c + B u = 0 (the DOB fed the command is an
+    integrator, which holds q = q_d), solved for (q, th, x_c).
 
-    z0 = np.concatenate([q_d, q_d + (dynamics_at(chain, q_d)["g"] - tau_ext) / k, np.zeros(sum(sizes))])
-    z, _, _, message = scipy.optimize.fsolve(residual, z0, full_output=True, xtol=1e-13)
-    if np.max(np.abs(residual(z))) > 1e-8:
-        raise ScenarioError(f"{chain.name}: no rest point of the closed loop found near q_d ({message})")
-    q, th, _, out = outputs(z)
-    return {"q": q, "th": th, "th_d": out[:, 1], "e": q - q_d, "q_d": q_d}
+    Newton's method on the exact Jacobian (lin - dg/dq in the link rows), each step solved
+    with its rows and columns scaled to unit size: stiff controllers' realisations span 15
+    orders of magnitude. Converged when every equation's residual is within REST_TOLERANCE of
+    its size (its largest coefficient times the largest unknown, plus its constant and g)."""
+    n = chain.n_joints
+    lin, const, q_d, z = _rest_equations(chain, joints, controllers)
+    size = np.max(np.abs(lin), axis=1)
+    for _ in range(REST_STEPS):
+        g = dynamics_at(chain, z[:n])["g"]
+        r = lin @ z + const
+        r[:n] -= g
+        scale = size * np.max(np.abs(z)) + np.abs(const)
+        scale[:n] += np.abs(g)
+        if np.all(np.abs(r) <= REST_TOLERANCE * scale):
+            break
+        jac = lin.copy()
+        jac[:n, :n] -= gravity_jacobian(chain, z[:n])
+        rows = 1.0 / np.max(np.abs(jac), axis=1)
+        cols = 1.0 / np.max(np.abs(jac * rows[:, None]), axis=0)
+        z = z + cols * np.linalg.solve(jac * rows[:, None] * cols, -r * rows)
+    else:
+        raise ScenarioError(f"{chain.name}: no rest point of the closed loop found near q_d "
+                            f"(residual {np.max(np.abs(r) / scale):.3g} of its size after {REST_STEPS} Newton steps)")
+    q, th, states = z[:n], z[n:2 * n], np.split(z[2 * n:], np.cumsum([c.a.shape[0] for c in controllers])[:-1])
+    th_d = np.array([c.c[1] @ x + c.d[1] @ [q[j], 0.0, th[j], 0.0, q_d[j]]
+                     for j, (c, x) in enumerate(zip(controllers, states))])
+    return {"q": q, "th": th, "th_d": th_d, "e": q - q_d, "q_d": q_d}
 
 
 def linear_plant(chain: ChainScenario, q: np.ndarray, friction: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:

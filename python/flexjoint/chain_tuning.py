@@ -16,12 +16,17 @@ Each joint is designed on its own and the robot is certified whole:
    sampled-data loop linearised at rest with the ISMC off (T-eqs. 72-74) must decay at
    ``decay`` and leave every joint's loop, broken at its tau_m with the other loops closed, a
    disk margin of at least ``disk_margin`` (T-eqs. 53, 76); the multiloop disk margin
-   (T-eq. 78) is reported. Nonlinear runs at the corners, on the chain batch engine, must stay
-   bounded with every joint's RMS e within :data:`tuning.NONLINEAR_FACTOR` of its
-   predicted amplitude.
-3. The joints' candidates are tried together rank by rank (every joint's best first, then
-   every joint's second, ...); the first set that passes 2 is certified, with a Monte Carlo
-   study over the box (each joint's K, D, B and mass drawn on its own).
+   (T-eq. 78) is reported. Nonlinear runs at the corners, on the chain batch engine, with every
+   joint's reference held at its steady value (the rest point the linear check describes), must
+   stay bounded with every joint's RMS e within :data:`tuning.NONLINEAR_FACTOR` of its predicted
+   amplitude; with the scenario's reference they must stay bounded.
+3. **The set the robot tracks best.** The sets checked are the joints' candidates rank by rank
+   (every joint's best, then every joint's second, ...) and the joints' search paths step by
+   step (every joint's first feasible design, ..., every joint's best: from gentle to stiff).
+   Of the sets that pass 2, the one with the least worst RMS e under the scenario's reference
+   is certified, with a Monte Carlo study over the box (each joint's K, D, B and mass drawn on
+   its own). The one-link searches cannot see the coupling a moving reference brings (the
+   stiffest per-joint designs are not the robot's best), and the robot's runs can.
 
 The DOB's order is not searched: the joints of a robot share one composition.
 """
@@ -38,6 +43,7 @@ import numpy as np
 from . import tuning
 from .batch import simulate_batch
 from .chain import ChainScenario
+from .analysis import _steady
 from .chain_analysis import (block, frequency_response, joint_one_link, linear_parts, linearize_chain, loop_responses,
                              one_loop, predicted_amplitudes, sine_phasors)
 from .chain_batch import _frozen_models
@@ -216,42 +222,115 @@ def ranked_sets(search: ChainSearch) -> list[list[tuning.Candidate]]:
     return [[found[min(r, len(found) - 1)] for found in feasible] for r in range(max(map(len, feasible)))]
 
 
-@dataclass
-class ChainChoice:
-    """The set of candidates that passed the robot's checks, with what they gave."""
+def path_sets(search: ChainSearch) -> list[list[tuning.Candidate]]:
+    """The joints' search paths, step by step: set g takes every joint's g-th best so far
+    (tuning.Search.path; its last one where the path is shorter, an unsearched joint's start).
+    The first set is every joint's first feasible design, the last its best."""
+    paths = [s.path or s.candidates[:1] for s in search.joints]
+    return [[path[min(g, len(path) - 1)] for path in paths] for g in range(max(map(len, paths)))]
 
+
+def candidate_sets(search: ChainSearch) -> list[tuple[str, list[tuning.Candidate]]]:
+    """(label, set) of every distinct set the robot is checked with: rank by rank, then along
+    the search paths."""
+    out, seen = [], []
+    labelled = [(f"rank {r + 1}", c) for r, c in enumerate(ranked_sets(search))]
+    labelled += [(f"path step {g + 1}", c) for g, c in enumerate(path_sets(search))]
+    for label, candidates in labelled:
+        values = joint_values(candidates)
+        if values not in seen:
+            seen.append(values)
+            out.append((label, candidates))
+    return out
+
+
+def held_reference(chain: ChainScenario) -> ChainScenario:
+    """The robot with every joint's reference held at its steady value: the rest point the
+    linear check and its predicted amplitudes describe (T-eq. 73)."""
+    steady = {f"joints[{j}].reference.q_d": _steady(joint_one_link(chain, j), "reference.q_d")
+              for j in range(chain.n_joints)}
+    return chain.with_values(steady)
+
+
+@dataclass
+class SetJudgement:
+    """One set of the joints' candidates on the robot: its linear corners and, where they pass,
+    its nonlinear corners with the reference held (``held``) and with the scenario's (``moving``)."""
+
+    label: str
     candidates: list
     scenario: ChainScenario
     corners: list
-    nonlinear: dict
+    linear_ok: bool
+    held: dict | None = None
+    moving: dict | None = None
+    failure: str = ""
+
+    @property
+    def passed(self) -> bool:
+        return not self.failure
+
+    @property
+    def score(self) -> float:
+        """The worst joint's worst RMS e with the scenario's reference [rad]."""
+        return max(self.moving["worst_rms_e"]) if self.moving else math.inf
 
 
-def choose(chain: ChainScenario, search: ChainSearch, say) -> ChainChoice | None:
-    """The first set of the joints' candidates, rank by rank, that passes the robot's linear
-    corners and its nonlinear corners (None if none does)."""
-    ts = chain.ts
-    frequencies = tuning._frequency_grid(ts, search.settings.frequencies)
-    for rank, candidates in enumerate(ranked_sets(search)):
-        tuned = chain.with_values(joint_values(candidates))
-        try:
-            corners = corner_checks(tuned, search.settings, frequencies)
-        except (ScenarioError, np.linalg.LinAlgError) as e:  # no rest point: the set cannot be certified
-            say(f"joints' candidates of rank {rank + 1}: robot's linear corners fail ({e})")
-            continue
-        linear_ok = len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(
-            c.violation(search.settings, ts) == 0 for _, c in corners)
-        nonlinear = nonlinear_corners(tuned, search.settings.box)
-        predicted = np.max([c.amplitudes for _, c in corners], axis=0)
-        far = np.flatnonzero(np.asarray(nonlinear["worst_rms_e"]) > tuning.NONLINEAR_FACTOR * predicted)
-        settles = far.size == 0
-        say(f"joints' candidates of rank {rank + 1}: robot's linear corners {'pass' if linear_ok else 'fail'}, "
-            f"nonlinear corners {'bounded' if nonlinear['bounded'] else 'NOT bounded'}, worst RMS e "
-            f"{max(nonlinear['worst_rms_e']):.3g} rad (predicted amplitude {np.max(predicted):.3g} rad)"
-            + ("" if settles or not nonlinear["bounded"] else
-               f"; joints {', '.join(map(str, far))}: RMS e above {tuning.NONLINEAR_FACTOR:g} x their predicted amplitude"))
-        if linear_ok and nonlinear["bounded"] and settles:
-            return ChainChoice(candidates, tuned, corners, nonlinear)
-    return None
+def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuning.Settings,
+              frequencies: np.ndarray) -> SetJudgement:
+    """The robot's checks of one set: linear corners (stability, each joint's disk margin), then
+    nonlinear corners with the reference held, each joint within NONLINEAR_FACTOR of its predicted
+    amplitude, then with the scenario's reference, bounded."""
+    tuned = chain.with_values(joint_values(candidates))
+    try:
+        corners = corner_checks(tuned, settings, frequencies)
+    except (ScenarioError, np.linalg.LinAlgError) as e:  # no rest point: the set cannot be certified
+        return SetJudgement(label, candidates, tuned, [], False, failure=f"robot's linear corners fail ({e})")
+    linear_ok = len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(c.violation(settings, chain.ts) == 0 for _, c in corners)
+    judged = SetJudgement(label, candidates, tuned, corners, linear_ok)
+    if not linear_ok:
+        worst = min(float(np.min(c.disk_margins)) for _, c in corners)
+        judged.failure = (f"robot's linear corners fail (spectral radius {max(c.radius for _, c in corners):.6g}, "
+                          f"least disk margin {worst:.3g})")
+        return judged
+    predicted = np.max([c.amplitudes for _, c in corners], axis=0)
+    judged.held = nonlinear_corners(held_reference(tuned), settings.box)
+    far = np.flatnonzero(np.asarray(judged.held["worst_rms_e"]) > tuning.NONLINEAR_FACTOR * predicted)
+    if not judged.held["bounded"] or far.size:
+        judged.failure = ("reference held: nonlinear corners NOT bounded" if not judged.held["bounded"] else
+                          f"reference held: joints {', '.join(map(str, far))} RMS e above "
+                          f"{tuning.NONLINEAR_FACTOR:g} x their predicted amplitude "
+                          f"(worst {max(judged.held['worst_rms_e']):.3g} rad, predicted {np.max(predicted):.3g} rad)")
+        return judged
+    judged.moving = nonlinear_corners(tuned, settings.box)
+    if not judged.moving["bounded"]:
+        judged.failure = "scenario's reference: nonlinear corners NOT bounded"
+    return judged
+
+
+def _verdict(j: SetJudgement) -> str:
+    if not j.passed:
+        return f"joints' candidates of {j.label}: {j.failure}"
+    return (f"joints' candidates of {j.label}: robot's linear corners pass, reference held within "
+            f"{tuning.NONLINEAR_FACTOR:g} x prediction (worst RMS e {max(j.held['worst_rms_e']):.3g} rad), "
+            f"scenario's reference: worst RMS e {j.score:.3g} rad")
+
+
+def choose(chain: ChainScenario, search: ChainSearch, say) -> SetJudgement | None:
+    """Of the sets that pass the robot's checks (:func:`judge_set`), the one with the least worst
+    RMS e under the scenario's reference (None if none passes). Ctrl-C stops the checks and
+    chooses among the sets checked so far."""
+    frequencies = tuning.frequency_grid(chain.ts, search.settings.frequencies)
+    passed = []
+    try:
+        for label, candidates in candidate_sets(search):
+            judged = judge_set(chain, label, candidates, search.settings, frequencies)
+            say(_verdict(judged))
+            if judged.passed:
+                passed.append(judged)
+    except KeyboardInterrupt:
+        say(f"interrupted: choosing among the {len(passed)} sets that passed so far")
+    return min(passed, key=lambda j: j.score) if passed else None
 
 
 def _box_study(chain: ChainScenario, box: float, n: int, seed: int) -> dict:
@@ -263,15 +342,10 @@ def _box_study(chain: ChainScenario, box: float, n: int, seed: int) -> dict:
     return montecarlo(ChainScenario.from_dict(raw, chain.path), n, seed, progress=False).summary()
 
 
-def start_check(chain: ChainScenario, frequencies: np.ndarray) -> dict:
-    """The starting gains at the nominal robot, for comparison (the linear check)."""
-    return chain_check(chain, frequencies).as_dict()
-
-
-def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoice, mc_runs: int) -> dict:
+def certificate_of(chain: ChainScenario, search: ChainSearch, choice: SetJudgement, mc_runs: int) -> dict:
     """The robot's certificate (docs/tuning.md, "Robots with n joints")."""
     settings, ts = search.settings, chain.ts
-    frequencies = tuning._frequency_grid(ts, settings.frequencies)
+    frequencies = tuning.frequency_grid(ts, settings.frequencies)
     checks = [c for _, c in choice.corners]
     per_joint_worst = np.max([c.amplitudes for c in checks], axis=0)
     joints = []
@@ -293,15 +367,18 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: ChainChoic
                         "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
                         "box": settings.box, "box_keys": list(CHAIN_BOX_KEYS),
                         "tau_max": [s.problem.tau_max for s in search.joints]},
-        "start": start_check(chain, frequencies),
+        "start": chain_check(chain, frequencies).as_dict(),
         "nominal": chain_check(choice.scenario, frequencies).as_dict(),
         "grid": [{"factors": f, **c.as_dict()} for f, c in choice.corners],
         "corners": {"count": len(checks), "all_stable": all(c.radius < 1 for c in checks),
                     "max_spectral_radius": max(c.radius for c in checks),
                     "min_disk_margin_tau_m": float(min(np.min(c.disk_margins) for c in checks)),
                     "min_multiloop_disk_margin": min(c.multiloop_disk_margin for c in checks)},
-        "nonlinear": {**choice.nonlinear, "worst_rms_e": max(choice.nonlinear["worst_rms_e"]),
-                      "worst_rms_e_per_joint": choice.nonlinear["worst_rms_e"]},
+        "set": choice.label,
+        "nonlinear": {**choice.moving, "worst_rms_e": max(choice.moving["worst_rms_e"]),
+                      "worst_rms_e_per_joint": choice.moving["worst_rms_e"]},
+        "nonlinear_held": {**choice.held, "worst_rms_e": max(choice.held["worst_rms_e"]),
+                           "worst_rms_e_per_joint": choice.held["worst_rms_e"], "factor": tuning.NONLINEAR_FACTOR},
         "montecarlo": _box_study(choice.scenario, settings.box, mc_runs, settings.seed) if mc_runs else None,
         "search": {"optimiser": "scipy.optimize.differential_evolution, per joint", "seed": settings.seed,
                    "settings": settings.as_dict(), "evaluations": sum(s.evaluations for s in search.joints),
@@ -314,7 +391,7 @@ def chain_bode_comparison(start: ChainScenario, tuned: ChainScenario, path):
     Ts, for the starting (dashed) and the tuned (solid) gains."""
     from .plots import finish_frequency_plot, new_figure
 
-    w = tuning._frequency_grid(tuned.ts, 300)
+    w = tuning.frequency_grid(tuned.ts, 300)
     fig = new_figure(path, figsize=(11, 4))
     left, right = fig.subplots(1, 2)
     for scenario, style, label in ((start, "--", "start"), (tuned, "-", "tuned")):

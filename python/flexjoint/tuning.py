@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.optimize
@@ -150,7 +150,8 @@ class LinearCheck:
         return v
 
 
-def _frequency_grid(ts: float, n: int) -> np.ndarray:
+def frequency_grid(ts: float, n: int) -> np.ndarray:
+    """``n`` log-spaced frequencies [rad/s] from 0.1 rad/s to just below Nyquist, pi / ts."""
     return np.logspace(-1, math.log10(0.999 * math.pi / ts), n)
 
 
@@ -225,6 +226,9 @@ class Search:
     interrupted: bool
     settings: Settings
     problem: "Problem"
+    #: The best feasible candidate after each generation where it changed, first to last: the
+    #: search's path from its first feasible design to its best (chain_tuning walks it).
+    path: list = field(default_factory=list)
 
 
 class Problem:
@@ -246,7 +250,7 @@ class Problem:
         self.noise = design_sensor(scenario)
         self.spans = spans or {}
         self.corners = corners(settings.box, spans)
-        self.frequencies = _frequency_grid(self.ts, settings.frequencies)
+        self.frequencies = frequency_grid(self.ts, settings.frequencies)
         self.evaluations = 0
         self.best: list[Candidate] = []
 
@@ -324,10 +328,13 @@ def search(scenario: Scenario, settings: Settings, progress=None, spans: dict | 
     """
     settings.check()
     problem = Problem(scenario, settings, spans)
-    generation = [0]
+    generation, path = [0], []
 
     def callback(intermediate_result):
         generation[0] += 1
+        best = problem.best[0] if problem.best else None
+        if best is not None and best.feasible and (not path or path[-1].values != best.values):
+            path.append(best)
         if progress:
             progress(generation[0], settings.maxiter, problem.best[0] if problem.best else None)
 
@@ -343,4 +350,4 @@ def search(scenario: Scenario, settings: Settings, progress=None, spans: dict | 
         interrupted = True
     if not problem.best:
         raise KeyboardInterrupt("tune: interrupted before any candidate was judged")
-    return Search(problem.best, problem.evaluations, generation[0], interrupted, settings, problem)
+    return Search(problem.best, problem.evaluations, generation[0], interrupted, settings, problem, path)
