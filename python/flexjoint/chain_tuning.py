@@ -41,9 +41,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import tuning
+from .analysis import reference_value
 from .batch import simulate_batch
 from .chain import ChainScenario
-from .analysis import _steady
 from .chain_analysis import (block, frequency_response, joint_one_link, linear_parts, linearize_chain, loop_responses,
                              one_loop, predicted_amplitudes, sine_phasors)
 from .chain_batch import _frozen_models
@@ -247,7 +247,7 @@ def candidate_sets(search: ChainSearch) -> list[tuple[str, list[tuning.Candidate
 def held_reference(chain: ChainScenario) -> ChainScenario:
     """The robot with every joint's reference held at its steady value: the rest point the
     linear check and its predicted amplitudes describe (T-eq. 73)."""
-    steady = {f"joints[{j}].reference.q_d": _steady(joint_one_link(chain, j), "reference.q_d")
+    steady = {f"joints[{j}].reference.q_d": reference_value(joint_one_link(chain, j))
               for j in range(chain.n_joints)}
     return chain.with_values(steady)
 
@@ -255,13 +255,13 @@ def held_reference(chain: ChainScenario) -> ChainScenario:
 @dataclass
 class SetJudgement:
     """One set of the joints' candidates on the robot: its linear corners and, where they pass,
-    its nonlinear corners with the reference held (``held``) and with the scenario's (``moving``)."""
+    its nonlinear corners with the reference held (``held``) and with the scenario's (``moving``);
+    ``failure`` says which check it failed ("" if none)."""
 
     label: str
     candidates: list
     scenario: ChainScenario
     corners: list
-    linear_ok: bool
     held: dict | None = None
     moving: dict | None = None
     failure: str = ""
@@ -276,35 +276,41 @@ class SetJudgement:
         return max(self.moving["worst_rms_e"]) if self.moving else math.inf
 
 
+def _linear_failure(corners: list, settings: tuning.Settings, ts: float) -> str:
+    if len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(c.violation(settings, ts) == 0 for _, c in corners):
+        return ""
+    return (f"robot's linear corners fail (spectral radius {max(c.radius for _, c in corners):.6g}, "
+            f"least disk margin {min(float(np.min(c.disk_margins)) for _, c in corners):.3g})")
+
+
+def _held_failure(held: dict, predicted: np.ndarray) -> str:
+    if not held["bounded"]:
+        return "reference held: nonlinear corners NOT bounded"
+    far = np.flatnonzero(np.asarray(held["worst_rms_e"]) > tuning.NONLINEAR_FACTOR * predicted)
+    if not far.size:
+        return ""
+    return (f"reference held: joints {', '.join(map(str, far))} RMS e above {tuning.NONLINEAR_FACTOR:g} x their "
+            f"predicted amplitude (worst {max(held['worst_rms_e']):.3g} rad, predicted {np.max(predicted):.3g} rad)")
+
+
 def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuning.Settings,
               frequencies: np.ndarray) -> SetJudgement:
-    """The robot's checks of one set: linear corners (stability, each joint's disk margin), then
-    nonlinear corners with the reference held, each joint within NONLINEAR_FACTOR of its predicted
-    amplitude, then with the scenario's reference, bounded."""
+    """The robot's checks of one set, each only if the one before passed: linear corners
+    (stability, each joint's disk margin); nonlinear corners with the reference held, each joint
+    within NONLINEAR_FACTOR of its predicted amplitude; with the scenario's reference, bounded."""
     tuned = chain.with_values(joint_values(candidates))
     try:
         corners = corner_checks(tuned, settings, frequencies)
     except (ScenarioError, np.linalg.LinAlgError) as e:  # no rest point: the set cannot be certified
-        return SetJudgement(label, candidates, tuned, [], False, failure=f"robot's linear corners fail ({e})")
-    linear_ok = len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(c.violation(settings, chain.ts) == 0 for _, c in corners)
-    judged = SetJudgement(label, candidates, tuned, corners, linear_ok)
-    if not linear_ok:
-        worst = min(float(np.min(c.disk_margins)) for _, c in corners)
-        judged.failure = (f"robot's linear corners fail (spectral radius {max(c.radius for _, c in corners):.6g}, "
-                          f"least disk margin {worst:.3g})")
+        return SetJudgement(label, candidates, tuned, [], failure=f"robot's linear corners fail ({e})")
+    judged = SetJudgement(label, candidates, tuned, corners, failure=_linear_failure(corners, settings, chain.ts))
+    if judged.failure:
         return judged
-    predicted = np.max([c.amplitudes for _, c in corners], axis=0)
     judged.held = nonlinear_corners(held_reference(tuned), settings.box)
-    far = np.flatnonzero(np.asarray(judged.held["worst_rms_e"]) > tuning.NONLINEAR_FACTOR * predicted)
-    if not judged.held["bounded"] or far.size:
-        judged.failure = ("reference held: nonlinear corners NOT bounded" if not judged.held["bounded"] else
-                          f"reference held: joints {', '.join(map(str, far))} RMS e above "
-                          f"{tuning.NONLINEAR_FACTOR:g} x their predicted amplitude "
-                          f"(worst {max(judged.held['worst_rms_e']):.3g} rad, predicted {np.max(predicted):.3g} rad)")
-        return judged
-    judged.moving = nonlinear_corners(tuned, settings.box)
-    if not judged.moving["bounded"]:
-        judged.failure = "scenario's reference: nonlinear corners NOT bounded"
+    judged.failure = _held_failure(judged.held, np.max([c.amplitudes for _, c in corners], axis=0))
+    if not judged.failure:
+        judged.moving = nonlinear_corners(tuned, settings.box)
+        judged.failure = "" if judged.moving["bounded"] else "scenario's reference: nonlinear corners NOT bounded"
     return judged
 
 
