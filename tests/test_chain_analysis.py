@@ -12,7 +12,7 @@ from flexjoint.analysis import gain, linearize
 from flexjoint.linear_analysis import analyze
 from flexjoint.chain import ChainScenario
 from flexjoint.chain_analysis import (ChainAnalysis, dynamics_at, frequency_response, block, joint_one_link,
-                                      linear_plant, linearize_chain)
+                                      linear_parts, linear_plant, linearize_chain)
 from flexjoint.cli import main
 from flexjoint.commands.analyze import fitted_amplitude
 from flexjoint.shipped import shipped_scenarios
@@ -115,6 +115,19 @@ def test_an_unstable_linearisation_is_a_diverging_run(two_link):
     assert "UNSTABLE" in a.lines()[0]
     run = flexjoint.simulate(unstable.with_values({"sim.max_abs": 1e4}), log=False)
     assert run.diverged and run.divergence["t"] < 2.0
+
+
+def test_the_rest_point_of_stiff_controllers_solves_its_equations():
+    # Gains the tuner meets: the controllers' realisations have coefficients from 1 to 1e15.
+    arm = flexjoint.load_scenario(N_JOINTS / "seven_joint.toml")
+    stiff = arm.with_values({f"joints[{j}].controller.{key}": value for j in range(7)
+                             for key, value in (("idapbc.Kp", 1e6), ("idapbc.r4", 1e4), ("dob.cutoff", 600.0))})
+    rest = linear_parts(stiff).rest
+    # T-eq. 73 with the disturbances' steady parts zero (sines only): K (th - q) = g(q), q = q_d.
+    k = np.array([stiff.get(f"joints[{j}].K") for j in range(7)])
+    g = dynamics_at(stiff, rest["q"])["g"]
+    np.testing.assert_allclose(k * (rest["th"] - rest["q"]), g, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(rest["q"], rest["q_d"], rtol=0, atol=1e-12)
 
 
 def test_the_command_reports_and_plots_a_robot(two_link, tmp_path, capsys):
