@@ -193,6 +193,26 @@ def test_the_choice_is_the_passing_set_the_robot_tracks_best(two_link):
     assert np.all(np.asarray(choice.held["worst_rms_e"]) <= tuning.NONLINEAR_FACTOR * predicted)
 
 
+def test_a_required_multiloop_margin_rejects_the_sets_below_it(two_link):
+    search = _two_sets(two_link)
+    grid = tuning.frequency_grid(two_link.ts, search.settings.frequencies)
+    sets = chain_tuning.candidate_sets(search)
+    least = [min(c.multiloop_disk_margin for _, c in chain_tuning.judge_set(two_link, *s, search.settings, grid).corners)
+             for s in sets]
+    strict = replace(search, settings=replace(search.settings, multiloop_disk_margin=max(least) + 0.01))
+    lines = []
+    assert chain_tuning.choose(two_link, strict, lines.append) is None
+    assert [f"least multiloop disk margin {m:.3g})" in line for m, line in zip(least, lines)] == [True, True]
+    loose = replace(search, settings=replace(search.settings, multiloop_disk_margin=min(least) - 0.01))
+    assert all(chain_tuning.judge_set(two_link, *s, loose.settings, grid).passed for s in sets)
+
+
+def test_the_multiloop_margin_is_refused_for_one_link(tmp_path, capsys):
+    args = ["tune", str(PAPER), "--out", str(tmp_path / "out"), "--multiloop-disk-margin", "0.3", "--maxiter", "1"]
+    assert main(args) == 2
+    assert "multiloop_disk_margin = 0.3 applies to robots" in capsys.readouterr().err
+
+
 def test_the_held_reference_is_the_rest_point_the_linear_check_describes(two_link):
     held = chain_tuning.held_reference(two_link)
     run = simulate_chain(held, log=True)

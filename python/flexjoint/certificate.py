@@ -30,7 +30,7 @@ from .batch import simulate_batch
 from . import strictjson
 from .montecarlo import montecarlo
 from .chain import ChainScenario
-from .scenario import Scenario
+from .scenario import Scenario, ScenarioError
 from .tuning import NONLINEAR_FACTOR, TuningFailed
 
 
@@ -141,6 +141,9 @@ def tune(scenario: Scenario | ChainScenario, settings: tuning.Settings | None = 
     say = progress or (lambda text: None)
     if isinstance(scenario, ChainScenario):
         return _tune_chain(scenario, settings, mc_runs, say)
+    if settings.multiloop_disk_margin:
+        raise ScenarioError(f"tune: multiloop_disk_margin = {settings.multiloop_disk_margin!r} applies to robots "
+                            "([[joints]]); a one-link loop's disk margin is disk_margin")
 
     def per_generation(g, n, best):
         if best is not None:

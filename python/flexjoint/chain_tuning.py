@@ -15,11 +15,12 @@ Each joint is designed on its own and the robot is certified whole:
    scaled by a common factor 1 +- box; the controllers keep their nominal models): the
    sampled-data loop linearised at rest with the ISMC off (T-eqs. 72-74) must decay at
    ``decay`` and leave every joint's loop, broken at its tau_m with the other loops closed, a
-   disk margin of at least ``disk_margin`` (T-eqs. 53, 76); the multiloop disk margin
-   (T-eq. 78) is reported. Nonlinear runs at the corners, on the chain batch engine, with every
-   joint's reference held at its steady value (the rest point the linear check describes), must
-   stay bounded with every joint's RMS e within :data:`tuning.NONLINEAR_FACTOR` of its predicted
-   amplitude; with the scenario's reference they must stay bounded.
+   disk margin of at least ``disk_margin`` (T-eqs. 53, 76), and a multiloop disk margin
+   (T-eq. 78) of at least ``multiloop_disk_margin`` (default 0: reported only). Nonlinear runs
+   at the corners, on the chain batch engine, with every joint's reference held at its steady
+   value (the rest point the linear check describes), must stay bounded with every joint's RMS
+   e within :data:`tuning.NONLINEAR_FACTOR` of its predicted amplitude; with the scenario's
+   reference they must stay bounded.
 3. **The set the robot tracks best.** The sets checked are the joints' candidates rank by rank
    (every joint's best, then every joint's second, ...) and the joints' search paths step by
    step (every joint's first feasible design, ..., every joint's best: from gentle to stiff).
@@ -111,6 +112,7 @@ class ChainCheck:
     def violation(self, settings: tuning.Settings, ts: float) -> float:
         """How far the constraints are missed (0 when all hold)."""
         v = max(0.0, self.radius - math.exp(-settings.decay * ts)) / ts
+        v += max(0.0, settings.multiloop_disk_margin - self.multiloop_disk_margin)
         return v + float(np.sum(np.maximum(0.0, settings.disk_margin - self.disk_margins)))
 
     def as_dict(self) -> dict:
@@ -280,7 +282,8 @@ def _linear_failure(corners: list, settings: tuning.Settings, ts: float) -> str:
     if len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(c.violation(settings, ts) == 0 for _, c in corners):
         return ""
     return (f"robot's linear corners fail (spectral radius {max(c.radius for _, c in corners):.6g}, "
-            f"least disk margin {min(float(np.min(c.disk_margins)) for _, c in corners):.3g})")
+            f"least disk margin {min(float(np.min(c.disk_margins)) for _, c in corners):.3g}, "
+            f"least multiloop disk margin {min(c.multiloop_disk_margin for _, c in corners):.3g})")
 
 
 def _held_failure(held: dict, predicted: np.ndarray) -> str:
@@ -370,7 +373,8 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: SetJudgeme
                                     "amplitude of each joint's e, sum of phasors, worst corner of its box, ISMC off",
                       "worst_amplitude": float(np.max(per_joint_worst)), "per_joint": per_joint_worst.tolist()},
         "constraints": {"decay_per_s": settings.decay, "max_spectral_radius": math.exp(-settings.decay * ts),
-                        "disk_margin": settings.disk_margin, "noise_share": settings.noise_share,
+                        "disk_margin": settings.disk_margin, "multiloop_disk_margin": settings.multiloop_disk_margin,
+                        "noise_share": settings.noise_share,
                         "box": settings.box, "box_keys": list(CHAIN_BOX_KEYS),
                         "tau_max": [s.problem.tau_max for s in search.joints]},
         "start": chain_check(chain, frequencies).as_dict(),

@@ -91,6 +91,9 @@ class Settings:
     box: float = 0.2
     decay: float = 1.0
     disk_margin: float = 0.5
+    #: Robots only: the least multiloop disk margin, every joint's loop perturbed at once
+    #: (T-eq. 78); 0 reports it without requiring it.
+    multiloop_disk_margin: float = 0.0
     noise_share: float = 0.5
     seed: int = 0
     maxiter: int = 30
@@ -102,6 +105,7 @@ class Settings:
         """Refuses settings out of range, naming the setting."""
         rules = {"box": (0 < self.box < 1, "numbers in (0, 1)"), "decay": (self.decay >= 0, "numbers >= 0"),
                  "disk_margin": (0 <= self.disk_margin < 2, "numbers in [0, 2)"),
+                 "multiloop_disk_margin": (0 <= self.multiloop_disk_margin < 2, "numbers in [0, 2)"),
                  "noise_share": (0 < self.noise_share <= 1, "numbers in (0, 1]"),
                  "maxiter": (self.maxiter >= 1, "integers >= 1"), "popsize": (self.popsize >= 1, "integers >= 1"),
                  "candidates": (self.candidates >= 1, "integers >= 1")}

@@ -33,6 +33,8 @@ def add_arguments(parser):
     parser.add_argument("--seed", type=non_negative_int, default=0, help="optimiser seed (default 0)")
     parser.add_argument("--box", type=float, default=0.2, help="half-width of the plant box, relative (default 0.2)")
     parser.add_argument("--disk-margin", type=float, default=0.5, help="least disk margin at tau_m and th_d (0.5)")
+    parser.add_argument("--multiloop-disk-margin", type=float, default=0.0,
+                        help="robots: least disk margin with every joint's loop perturbed at once (default 0: reported, not required)")
     parser.add_argument("--decay", type=float, default=1.0, help="least decay rate of every pole [1/s] (default 1)")
     parser.add_argument("--maxiter", type=positive_int, default=30, help="generations of the search (default 30)")
     parser.add_argument("--popsize", type=positive_int, default=8, help="population per free gain (default 8)")
@@ -42,7 +44,8 @@ def add_arguments(parser):
 def run(args) -> int:
     scenario = scenario_argument(args.scenario, assignments(args.assignments))
     out = check_out_folder(args.out or Path("results") / "tune" / scenario.name)
-    settings = Settings(free=tuple(args.free or ()), box=args.box, disk_margin=args.disk_margin, decay=args.decay,
+    settings = Settings(free=tuple(args.free or ()), box=args.box, disk_margin=args.disk_margin,
+                        multiloop_disk_margin=args.multiloop_disk_margin, decay=args.decay,
                         seed=args.seed, maxiter=args.maxiter, popsize=args.popsize)
     settings.check()
     start = time.monotonic()
