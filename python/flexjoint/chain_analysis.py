@@ -138,7 +138,11 @@ def rest_point(chain: ChainScenario, joints: list[Scenario], controllers: list[J
         jac[:n, :n] -= gravity_jacobian(chain, z[:n])
         rows = 1.0 / np.max(np.abs(jac), axis=1)
         cols = 1.0 / np.max(np.abs(jac * rows[:, None]), axis=0)
-        z = z + cols * np.linalg.solve(jac * rows[:, None] * cols, -r * rows)
+        try:
+            z = z + cols * np.linalg.solve(jac * rows[:, None] * cols, -r * rows)
+        except np.linalg.LinAlgError:  # a closed-loop pole at 0: no isolated rest point
+            raise ScenarioError(f"{chain.name}: the closed loop's rest equations are singular (a pole at s = 0): "
+                                "no isolated rest point") from None
     else:
         raise ScenarioError(f"{chain.name}: no rest point of the closed loop found near q_d "
                             f"(residual {np.max(np.abs(r) / scale):.3g} of its size after {REST_STEPS} Newton steps)")

@@ -340,7 +340,7 @@ def search(scenario: Scenario, settings: Settings, progress=None, spans: dict | 
         if best is not None and best.feasible and (not path or path[-1].values != best.values):
             path.append(best)
         if progress:
-            progress(generation[0], settings.maxiter, problem.best[0] if problem.best else None)
+            progress(generation[0], settings.maxiter, best)
 
     start = problem.encode({k: scenario.get(k) for k in problem.free})
     interrupted = False
