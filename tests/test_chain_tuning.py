@@ -193,6 +193,21 @@ def test_the_choice_is_the_passing_set_the_robot_tracks_best(two_link):
     assert np.all(np.asarray(choice.held["worst_rms_e"]) <= tuning.NONLINEAR_FACTOR * predicted)
 
 
+def test_ctrl_c_during_the_robots_checks_chooses_among_the_sets_passed(two_link, monkeypatch):
+    search = _two_sets(two_link)
+    real, lines = chain_tuning.judge_set, []
+
+    def second_interrupted(chain, label, *args):
+        if label == "rank 2":
+            raise KeyboardInterrupt
+        return real(chain, label, *args)
+
+    monkeypatch.setattr(chain_tuning, "judge_set", second_interrupted)
+    choice = chain_tuning.choose(two_link, search, lines.append)
+    assert choice.label == "rank 1" and choice.passed
+    assert lines[-1] == "interrupted: choosing among the 1 sets that passed so far"
+
+
 def test_a_required_multiloop_margin_rejects_the_sets_below_it(two_link):
     search = _two_sets(two_link)
     grid = tuning.frequency_grid(two_link.ts, search.settings.frequencies)
