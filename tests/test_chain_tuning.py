@@ -206,6 +206,7 @@ def test_ctrl_c_during_the_robots_checks_chooses_among_the_sets_passed(two_link,
     choice = chain_tuning.choose(two_link, search, lines.append)
     assert choice.label == "rank 1" and choice.passed
     assert lines[-1] == "interrupted: choosing among the 1 sets that passed so far"
+    assert search.interrupted  # the certificate says so, and flexjoint tune exits 130
 
 
 def test_a_required_multiloop_margin_rejects_the_sets_below_it(two_link):

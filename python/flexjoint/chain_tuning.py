@@ -171,14 +171,16 @@ def nonlinear_corners(chain: ChainScenario, box: float) -> dict:
 
 @dataclass
 class ChainSearch:
-    """The joints' searches, in joint order, and the settings they ran with."""
+    """The joints' searches, in joint order, and the settings they ran with; ``checks_interrupted``
+    when Ctrl-C stopped the robot's checks of their sets (:func:`choose`)."""
 
     joints: list
     settings: tuning.Settings
+    checks_interrupted: bool = False
 
     @property
     def interrupted(self) -> bool:
-        return any(s.interrupted for s in self.joints)
+        return self.checks_interrupted or any(s.interrupted for s in self.joints)
 
 
 def search_joints(chain: ChainScenario, settings: tuning.Settings, say) -> ChainSearch:
@@ -299,7 +301,7 @@ def _held_failure(held: dict, predicted: np.ndarray) -> str:
 def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuning.Settings,
               frequencies: np.ndarray) -> SetJudgement:
     """The robot's checks of one set, each only if the one before passed: linear corners
-    (stability, each joint's disk margin); nonlinear corners with the reference held, each joint
+    (stability, each joint's disk margin, the multiloop margin where required); nonlinear corners with the reference held, each joint
     within NONLINEAR_FACTOR of its predicted amplitude; with the scenario's reference, bounded."""
     tuned = chain.with_values(joint_values(candidates))
     try:
@@ -338,6 +340,7 @@ def choose(chain: ChainScenario, search: ChainSearch, say) -> SetJudgement | Non
             if judged.passed:
                 passed.append(judged)
     except KeyboardInterrupt:
+        search.checks_interrupted = True
         say(f"interrupted: choosing among the {len(passed)} sets that passed so far")
     return min(passed, key=lambda j: j.score) if passed else None
 
