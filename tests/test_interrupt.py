@@ -134,7 +134,9 @@ def test_ctrl_c_during_flexjoint_simulate_exits_130_and_writes_nothing(tmp_path,
 
 def test_ctrl_c_during_flexjoint_montecarlo_exits_130_and_writes_nothing(tmp_path):
     out = tmp_path / "mc"
-    child = _command_in_child("flexjoint.montecarlo:simulate_batch", [
+    # "running" once the runs start, not when their preparation does (20,000 scenarios take a
+    # while to check on a loaded machine, and a Ctrl-C then has no runs to count).
+    child = _command_in_child("flexjoint.batch:_run_local", [
         "montecarlo", str(ROOT / "scenarios/robustness/proposed_mismatch.toml"), "--n", "20000", "--out", str(out)])
     elapsed, _, err = _interrupt_when_running(child)
     assert child.returncode == 130
