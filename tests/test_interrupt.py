@@ -60,11 +60,16 @@ def test_a_callback_that_raises_stops_the_run_with_its_error():
         flexjoint.simulate(realistic(), progress=stop)
 
 
+#: What a terminal gives a program: Ctrl-C raises KeyboardInterrupt. A test suite started in the
+#: background of a script inherits SIGINT ignored (POSIX), and Python then installs no handler.
+AS_FROM_A_TERMINAL = "import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+
+
 def _child(code: str) -> subprocess.Popen:
     """A Python process running ``code``, which prints "running" when the long work starts."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    return subprocess.Popen([sys.executable, "-c", code], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen([sys.executable, "-c", AS_FROM_A_TERMINAL + code], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def _interrupt_when_running(child: subprocess.Popen) -> tuple[float, str, str]:
