@@ -62,6 +62,10 @@ def test_the_certificate_holds_what_it_states(tuned):
     # The multiloop margin bounds every loop's own (the perturbations of the others are zero there).
     assert c["min_multiloop_disk_margin"] <= c["min_disk_margin_tau_m"] + 1e-9
     assert cert["nonlinear"]["bounded"] and cert["montecarlo"]["runs"] == 8
+    # The certified set passed the held check, and says which set it is.
+    assert cert["set"].startswith(("rank ", "path step ")) and "least worst RMS e" in cert["choice"]
+    held, predicted = cert["nonlinear_held"], np.max([g["amplitudes"] for g in cert["grid"]], axis=0)
+    assert held["bounded"] and np.all(np.asarray(held["worst_rms_e_per_joint"]) <= held["factor"] * predicted)
     # Checked again from the written scenario, one corner gives the certificate's numbers.
     factors = cert["grid"][5]["factors"]
     again = chain_check(at_chain_corner(scenario, factors), tuning.frequency_grid(scenario.ts, 120))

@@ -388,6 +388,8 @@ def certificate_of(chain: ChainScenario, search: ChainSearch, choice: SetJudgeme
                     "min_disk_margin_tau_m": float(min(np.min(c.disk_margins) for c in checks)),
                     "min_multiloop_disk_margin": min(c.multiloop_disk_margin for c in checks)},
         "set": choice.label,
+        "choice": "of the distinct sets of the joints' candidates, rank by rank and along the search paths, the one "
+                  "that passes the robot's checks with the least worst RMS e under the scenario's reference",
         "nonlinear": {**choice.moving, "worst_rms_e": max(choice.moving["worst_rms_e"]),
                       "worst_rms_e_per_joint": choice.moving["worst_rms_e"]},
         "nonlinear_held": {**choice.held, "worst_rms_e": max(choice.held["worst_rms_e"]),
