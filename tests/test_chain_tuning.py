@@ -234,7 +234,7 @@ def test_the_multiloop_margin_is_refused_for_one_link(tmp_path, capsys):
 
 
 def test_the_held_reference_is_the_rest_point_the_linear_check_describes(two_link):
-    held = chain_tuning.held_reference(two_link)
+    held = two_link.with_values(chain_tuning.steady_references(two_link))
     run = simulate_chain(held, log=True)
     for j in range(2):
         steady = held.get(f"joints[{j}].reference.q_d")

@@ -248,12 +248,10 @@ def candidate_sets(search: ChainSearch) -> list[tuple[str, list[tuning.Candidate
     return out
 
 
-def held_reference(chain: ChainScenario) -> ChainScenario:
-    """The robot with every joint's reference held at its steady value: the rest point the
-    linear check and its predicted amplitudes describe (T-eq. 73)."""
-    steady = {f"joints[{j}].reference.q_d": reference_value(joint_one_link(chain, j))
-              for j in range(chain.n_joints)}
-    return chain.with_values(steady)
+def steady_references(chain: ChainScenario) -> dict:
+    """Every joint's reference held at its steady value, as the robot's keys: the rest point the
+    linear check and its predicted amplitudes describe (T-eq. 73). The gains do not move it."""
+    return {f"joints[{j}].reference.q_d": reference_value(joint_one_link(chain, j)) for j in range(chain.n_joints)}
 
 
 @dataclass
@@ -279,6 +277,14 @@ class SetJudgement:
         """The worst joint's worst RMS e with the scenario's reference [rad]."""
         return max(self.moving["worst_rms_e"]) if self.moving else math.inf
 
+    def verdict(self) -> str:
+        """One line for the log."""
+        if not self.passed:
+            return f"joints' candidates of {self.label}: {self.failure}"
+        return (f"joints' candidates of {self.label}: robot's linear corners pass, reference held within "
+                f"{tuning.NONLINEAR_FACTOR:g} x prediction (worst RMS e {max(self.held['worst_rms_e']):.3g} rad), "
+                f"scenario's reference: worst RMS e {self.score:.3g} rad")
+
 
 def _linear_failure(corners: list, settings: tuning.Settings, ts: float) -> str:
     if len(corners) == 2 ** len(CHAIN_BOX_KEYS) and all(c.violation(settings, ts) == 0 for _, c in corners):
@@ -299,10 +305,11 @@ def _held_failure(held: dict, predicted: np.ndarray) -> str:
 
 
 def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuning.Settings,
-              frequencies: np.ndarray) -> SetJudgement:
+              frequencies: np.ndarray, steady: dict | None = None) -> SetJudgement:
     """The robot's checks of one set, each only if the one before passed: linear corners
     (stability, each joint's disk margin, the multiloop margin where required); nonlinear corners with the reference held, each joint
-    within NONLINEAR_FACTOR of its predicted amplitude; with the scenario's reference, bounded."""
+    within NONLINEAR_FACTOR of its predicted amplitude; with the scenario's reference, bounded.
+    ``steady``: the chain's :func:`steady_references`, where the caller has them already."""
     tuned = chain.with_values(joint_values(candidates))
     try:
         corners = corner_checks(tuned, settings, frequencies)
@@ -311,7 +318,7 @@ def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuni
     judged = SetJudgement(label, candidates, tuned, corners, failure=_linear_failure(corners, settings, chain.ts))
     if judged.failure:
         return judged
-    judged.held = nonlinear_corners(held_reference(tuned), settings.box)
+    judged.held = nonlinear_corners(tuned.with_values(steady or steady_references(chain)), settings.box)
     judged.failure = _held_failure(judged.held, np.max([c.amplitudes for _, c in corners], axis=0))
     if not judged.failure:
         judged.moving = nonlinear_corners(tuned, settings.box)
@@ -319,24 +326,17 @@ def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuni
     return judged
 
 
-def _verdict(j: SetJudgement) -> str:
-    if not j.passed:
-        return f"joints' candidates of {j.label}: {j.failure}"
-    return (f"joints' candidates of {j.label}: robot's linear corners pass, reference held within "
-            f"{tuning.NONLINEAR_FACTOR:g} x prediction (worst RMS e {max(j.held['worst_rms_e']):.3g} rad), "
-            f"scenario's reference: worst RMS e {j.score:.3g} rad")
-
-
 def choose(chain: ChainScenario, search: ChainSearch, say) -> SetJudgement | None:
     """Of the sets that pass the robot's checks (:func:`judge_set`), the one with the least worst
     RMS e under the scenario's reference (None if none passes). Ctrl-C stops the checks and
     chooses among the sets checked so far."""
     frequencies = tuning.frequency_grid(chain.ts, search.settings.frequencies)
+    steady = steady_references(chain)  # the same for every set
     passed = []
     try:
         for label, candidates in candidate_sets(search):
-            judged = judge_set(chain, label, candidates, search.settings, frequencies)
-            say(_verdict(judged))
+            judged = judge_set(chain, label, candidates, search.settings, frequencies, steady)
+            say(judged.verdict())
             if judged.passed:
                 passed.append(judged)
     except KeyboardInterrupt:
