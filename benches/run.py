@@ -18,7 +18,9 @@ disturbances, `scenarios/paper/proposed_both.toml`. Rows:
 - `flexjoint.simulate_batch`: N = 10^4 runs of 10 s at Ts = 1e-3 s (10^8 scenario-steps), a
   Monte Carlo over plant stiffness, DOB cut-off and matched-disturbance amplitude, on 1 and 2
   threads, each in a fresh process that also reports its peak resident memory, and the batch
-  engine alone without Python (`flexjoint-bench 5 batch RUNS`);
+  engine alone without Python (`flexjoint-bench 5 batch RUNS`); as their yardstick, the same
+  runs through a vectorised C+OpenMP batch of the same loop (`benches/batch_reference.c`,
+  compiled here with the system C compiler; `batch_reference.py`);
 - the peers (`benches/peers.py`): a per-step NumPy/Python loop of the same sampled-data loop,
   SciPy `solve_ivp` on the continuous-time loop with a Python right-hand side, and the MuJoCo
   plant backend with the controller called from Python — each timed on a short horizon and
@@ -49,13 +51,11 @@ sys.path.insert(0, str(ROOT / "benches"))
 
 BATCH_CHILD = r"""
 import json, resource, sys, time
-import numpy as np
+sys.path.insert(0, "benches")
 import flexjoint
+from run import monte_carlo
 threads, n = int(sys.argv[1]), int(sys.argv[2])
-s = flexjoint.load_scenario(sys.argv[3]).with_values({"sim.Ts": 1e-3, "sim.T": 10.0})
-rng = np.random.default_rng(5)
-overrides = {"plant.K": rng.uniform(80.0, 120.0, n), "controller.dob.cutoff": rng.uniform(30.0, 70.0, n),
-             "disturbance.tau_f[0].amplitude": rng.uniform(50.0, 150.0, n)}
+s, overrides = monte_carlo(flexjoint.load_scenario(sys.argv[3]), n)
 flexjoint.simulate_batch(s, {k: v[:16] for k, v in overrides.items()}, threads=threads, progress=False)
 before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 t0 = time.perf_counter()
@@ -65,6 +65,42 @@ peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps({"wall": wall, "steps": r.scenario_steps(), "runs": len(r), "completed": r.n_completed,
                   "diverged": int(r["diverged"].sum()), "rss_before_kib": before, "rss_peak_kib": peak}))
 """
+
+
+def monte_carlo(scenario, n: int):
+    """The batch of the simulate_batch rows: `scenario` at Ts = 1e-3 s for 10 s, and n runs'
+    values of plant stiffness, DOB cut-off and matched-disturbance amplitude (seed 5)."""
+    import numpy as np
+
+    s = scenario.with_values({"sim.Ts": 1e-3, "sim.T": 10.0})
+    rng = np.random.default_rng(5)
+    return s, {"plant.K": rng.uniform(80.0, 120.0, n), "controller.dob.cutoff": rng.uniform(30.0, 70.0, n),
+               "disturbance.tau_f[0].amplitude": rng.uniform(50.0, 150.0, n)}
+
+
+def reference_batch(scenario, n: int) -> tuple[Path, Path]:
+    """The C+OpenMP reference (`benches/batch_reference.c`) compiled, and the parameter file of
+    the runs of the simulate_batch rows: (program, parameters)."""
+    import batch_reference
+
+    exe = batch_reference.build(target_dir() / "c")
+    s, overrides = monte_carlo(scenario, n)
+    params = target_dir() / "c/batch_reference_params.f64"
+    batch_reference.write(params, s, batch_reference.batch_parameters(s, overrides, batch_reference.fields(exe)))
+    return exe, params
+
+
+def reference_difference(scenario, n: int, table) -> float:
+    """The largest relative difference of the C reference's metrics (`table`) from
+    simulate_batch's on the same runs."""
+    import numpy as np
+
+    import batch_reference
+    import flexjoint
+
+    s, overrides = monte_carlo(scenario, n)
+    engine = flexjoint.simulate_batch(s, overrides, threads=2, progress=False)
+    return max(float(np.max(np.abs(table[:, 1 + j] / engine[name] - 1.0))) for j, name in enumerate(batch_reference.METRICS))
 
 
 def machine() -> str:
@@ -399,21 +435,37 @@ def main() -> None:
     sine_rows(row, rust_bench(str(rounds), "sine"))
     chain_rows(row, rounds)
 
-    # Fresh processes, 1 and 2 threads alternated three times; the median run of each counts
-    # (neighbours on a shared machine disturb single runs).
-    trials = {1: [], 2: []}
+    # Fresh processes, 1 and 2 threads alternated three times, each followed by the C+OpenMP
+    # reference on the same runs and threads; the median run of each counts (neighbours on a
+    # shared machine disturb single runs).
+    import batch_reference
+
+    c_exe, c_params = reference_batch(scenario, n_batch)
+    trials, c_trials = {1: [], 2: []}, {1: [], 2: []}
     for _ in range(1 if args.quick else 3):
         for threads in (1, 2):
             trials[threads].append(batch(threads, n_batch))
+            c_result, c_table = batch_reference.run(c_exe, c_params, threads)
+            c_trials[threads].append(c_result["steps"] / c_result["wall"])
     b1, b2 = (sorted(trials[t], key=lambda b: b["wall"])[len(trials[t]) // 2] for t in (1, 2))
     small = batch(2, n_batch // 10)
+    c_difference = reference_difference(scenario, n_batch, c_table)
     for threads, b in ((1, b1), (2, b2)):
         rate = b["steps"] / b["wall"]
+        c_rate = statistics.median(c_trials[threads])
         row(f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}",
             f"{rate / 1e6:.1f} M scenario-steps/s", 1.0 / rate,
             f"{b['runs']} runs x 10 s at Ts = 1e-3 s in {b['wall']:.2f} s"
             + (f"; {b1['wall'] / b2['wall']:.2f}x one thread" if threads > 1 else "")
-            + "; wall time per scenario-step")
+            + f"; {rate / c_rate:.2f}x the C+OpenMP reference's rate below; wall time per scenario-step")
+    for threads in (1, 2):
+        c_rate = statistics.median(c_trials[threads])
+        row(f"C+OpenMP reference batch, {threads} thread{'s' if threads > 1 else ''}",
+            f"{c_rate / 1e6:.1f} M scenario-steps/s", 1.0 / c_rate,
+            f"benches/batch_reference.c ({' '.join(batch_reference.CFLAGS)}, libmvec's vector sine): the same "
+            f"{c_result['runs']} runs, metrics within {c_difference:.0e} of simulate_batch's; "
+            + (f"{statistics.median(c_trials[2]) / statistics.median(c_trials[1]):.2f}x one thread; "
+               if threads > 1 else "") + "trials alternated with simulate_batch's")
     # The batch engine alone, without Python: what simulate_batch adds shows as the difference.
     engine = rust_bench("5", "batch", "2000")
     row("batch engine alone (Rust), 2 threads", f"{1e3 / engine['batch_2_ns']:.1f} M scenario-steps/s",
