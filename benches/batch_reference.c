@@ -76,6 +76,10 @@ typedef struct {
 /* Runs `first .. first + n` (n <= BLOCK) of `params` into `metrics`. */
 static void run_block(const double *params, long first, int n, const Grid *g, double *metrics) {
     Block *b = aligned_alloc(64, sizeof(Block));
+    if (!b) {
+        fprintf(stderr, "batch_reference: out of memory for a block of %d runs\n", BLOCK);
+        exit(1);
+    }
     memset(b, 0, sizeof(Block));
     for (int l = 0; l < n; l++) {
         const double *row = params + (first + l) * N_FIELDS;
