@@ -52,7 +52,10 @@ static const char *const FIELD_NAMES[] = {
 #undef NAME
 };
 
+/* Runs per block (-DBLOCK=... to try others). */
+#ifndef BLOCK
 #define BLOCK 64
+#endif
 #define N_METRICS 8
 
 /* One block of runs: parameters, then the mutable state of each run. */
@@ -110,6 +113,8 @@ static void run_block(const double *params, long first, int n, const Grid *g, do
             const double th_c = q_d + b->link_kp[l] * (q_d - q) + b->link_kd[l] * (0.0 - dq);
             const double g0 = b->x_g0[l], g1 = b->x_g1[l], g2 = b->x_g2[l], f0 = b->x_q0[l], f1 = b->x_q1[l];
             const double yg = b->gd[l] * q + b->gc0[l] * g0 + b->gc1[l] * g1 + b->gc2[l] * g2;
+            /* Q's output before its input th_d is known: Q is strictly proper (qd = 0, which
+             * batch_reference.py checks), as flat_loop assumes. */
             const double yq = b->qc0[l] * f0 + b->qc1[l] * f1;
             const double dhat = yg - yq;
             const double th_d = th_c - dhat;
@@ -165,7 +170,8 @@ static void run_block(const double *params, long first, int n, const Grid *g, do
             const double nth = th + h / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
             const double ndth = dth + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
             const int state_ok = (fabs(nq) <= max_abs) & (fabs(ndq) <= max_abs) & (fabs(nth) <= max_abs) & (fabs(ndth) <= max_abs);
-            /* A run that stops keeps its state; the periods it ran are counted as flat_loop does. */
+            /* A run stopped by its torque keeps the state it had, one stopped by its state keeps that
+             * state (as flat_loop); the periods run are counted as flat_loop counts them. */
             b->steps[l] = live & !torque_ok ? (double)k : (torque_ok & !state_ok ? (double)(k + 1) : b->steps[l]);
             b->q[l] = torque_ok ? nq : q, b->dq[l] = torque_ok ? ndq : dq;
             b->th[l] = torque_ok ? nth : th, b->dth[l] = torque_ok ? ndth : dth;
@@ -180,10 +186,11 @@ static void run_block(const double *params, long first, int n, const Grid *g, do
     }
     for (int l = 0; l < n; l++) {
         double *m = metrics + (first + l) * (N_METRICS + 1);
-        const double window = b->n_w[l] * ts;
+        /* A run stopped before the metrics window has no window metrics (NaN, as the engine's). */
+        const double window = b->n_w[l] * ts, empty = b->n_w[l] > 0.0 ? 0.0 : NAN;
         m[0] = b->steps[l];
-        m[1] = sqrt(b->sum_e2[l] / b->n_w[l]), m[2] = b->max_e[l], m[3] = b->iae[l], m[4] = b->peak[l];
-        m[5] = sqrt(b->sum_tr2[l] / b->n_w[l]), m[6] = b->max_s[l], m[7] = b->tv_u[l] / window;
+        m[1] = sqrt(b->sum_e2[l] / b->n_w[l]), m[2] = b->max_e[l] + empty, m[3] = b->iae[l], m[4] = b->peak[l];
+        m[5] = sqrt(b->sum_tr2[l] / b->n_w[l]), m[6] = b->max_s[l] + empty, m[7] = b->tv_u[l] / window;
         m[8] = b->tv_th[l] / window;
     }
     free(b);
@@ -220,6 +227,10 @@ int main(int argc, char **argv) {
     const Grid grid = {.ts = file[2], .steps = (long)file[3], .window_start = file[4]};
     const double *params = file + 5;
     double *metrics = calloc(runs * (N_METRICS + 1), sizeof(double));
+    if (!metrics) {
+        fprintf(stderr, "batch_reference: out of memory for the metrics of %ld runs\n", runs);
+        return 1;
+    }
     const long blocks = (runs + BLOCK - 1) / BLOCK;
     const double t0 = omp_get_wtime();
 #pragma omp parallel for schedule(dynamic)

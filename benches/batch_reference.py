@@ -33,16 +33,26 @@ class NotTheReferenceLoop(ValueError):
     """The scenario is not the composition the C reference is written for."""
 
 
+def compile_command(exe: Path) -> list[str]:
+    """The command that compiles the C reference into `exe` ($CC, or cc)."""
+    return [os.environ.get("CC", "cc"), *CFLAGS, str(SOURCE), "-o", str(exe), "-lm"]
+
+
 def build(out_dir: Path) -> Path:
-    """The C reference compiled into `out_dir` (again only when the source is newer)."""
+    """The C reference compiled into `out_dir`; again only when the source is newer or the
+    command differs (a stamp beside the program keeps the command it was built with).
+    RuntimeError with the compiler's message if it fails."""
     exe = out_dir / "batch_reference"
-    if exe.exists() and exe.stat().st_mtime >= SOURCE.stat().st_mtime:
+    stamp = out_dir / "batch_reference.command"
+    command = compile_command(exe)
+    fresh = exe.exists() and exe.stat().st_mtime >= SOURCE.stat().st_mtime
+    if fresh and stamp.exists() and stamp.read_text() == " ".join(command):
         return exe
     out_dir.mkdir(parents=True, exist_ok=True)
-    cc = os.environ.get("CC", "cc")
-    done = subprocess.run([cc, *CFLAGS, str(SOURCE), "-o", str(exe), "-lm"], capture_output=True, text=True)
+    done = subprocess.run(command, capture_output=True, text=True)
     if done.returncode != 0:
-        raise RuntimeError(f"{cc} {' '.join(CFLAGS)} {SOURCE.name} failed:\n{done.stderr}")
+        raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
+    stamp.write_text(" ".join(command))
     return exe
 
 
@@ -92,6 +102,8 @@ def parameters(scenario) -> dict[str, float]:
            "kp_prime": scenario.get("controller.idapbc.Kp_prime"), "kd": scenario.get("controller.idapbc.Kd"),
            "kf": scenario.get("controller.idapbc.Kf"), "d_max": scenario.get("controller.ismc.d_max"),
            "f_amp": tau_f["amplitude"], "e_amp": tau_ext["amplitude"], "omega": tau_f["omega"]}
+    if filters["Q"][3] != 0.0:
+        raise NotTheReferenceLoop("controller.dob: the C reference is written for a strictly proper Q (D = 0)")
     for prefix, rest, name in (("q", "qr", "Q"), ("g", "gr", "QGinv")):
         a, b, c, d = (np.asarray(v, dtype=float) for v in filters[name])
         x_rest = np.linalg.solve(np.eye(len(b)) - a, b)  # the filter's state at rest per unit input

@@ -92,7 +92,8 @@ def reference_batch(scenario, n: int) -> tuple[Path, Path]:
 
 def reference_difference(scenario, n: int, table) -> float:
     """The largest relative difference of the C reference's metrics (`table`) from
-    simulate_batch's on the same runs."""
+    simulate_batch's on the same runs; a RuntimeError if they do not run the same periods or
+    have NaN in different places (the two would not compute the same loop)."""
     import numpy as np
 
     import batch_reference
@@ -100,7 +101,17 @@ def reference_difference(scenario, n: int, table) -> float:
 
     s, overrides = monte_carlo(scenario, n)
     engine = flexjoint.simulate_batch(s, overrides, threads=2, progress=False)
-    return max(float(np.max(np.abs(table[:, 1 + j] / engine[name] - 1.0))) for j, name in enumerate(batch_reference.METRICS))
+    if not np.array_equal(table[:, 0], engine["steps"]):
+        raise RuntimeError("the C reference and simulate_batch ran different numbers of periods")
+    worst = 0.0
+    for j, name in enumerate(batch_reference.METRICS):
+        ours, theirs = engine[name], table[:, 1 + j]
+        if not np.array_equal(np.isnan(ours), np.isnan(theirs)):
+            raise RuntimeError(f"{name}: the C reference and simulate_batch have NaN in different runs")
+        both = ~np.isnan(ours)
+        worst = max(worst, float(np.max(np.abs(theirs[both] - ours[both]) / np.maximum(np.abs(ours[both]), 1e-300),
+                                        initial=0.0)))
+    return worst
 
 
 def machine() -> str:
