@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCE = ROOT / "benches/batch_reference.c"
 # What a careful programmer compiles such a loop with: the machine's vector instructions, OpenMP,
 # and the two flags without which GCC keeps the loop scalar (errno after sin; comparisons that
-# might trap cannot be made unconditional). Not -ffast-math: it would drop the NaN checks.
+# might trap cannot be made unconditional). Not -ffast-math: it reassociates the flat loop's
+# arithmetic (and without -fno-finite-math-only drops the NaN checks), and measured no faster.
 CFLAGS = ["-std=gnu11", "-O3", "-march=native", "-fopenmp", "-fno-math-errno", "-fno-trapping-math"]
 # The metrics the C program writes per run, after the periods run (flat_loop's order).
 METRICS = ["rms_e", "max_e", "iae", "peak_tau_m", "rms_track", "max_sigma", "tv_tau_m", "tv_th_d"]

@@ -1,6 +1,6 @@
 """The C+OpenMP reference batch of `make bench` (benches/batch_reference.c) computes the closed
-loop the engine computes: its metrics against simulate_batch's on the same runs, a stopped run's
-periods, and the compositions it is not written for refused by name."""
+loop the engine computes: its metrics against simulate_batch's on the same runs, stopped runs'
+periods and metrics, and the compositions it is not written for refused by name."""
 
 import shutil
 import subprocess
@@ -91,7 +91,7 @@ def test_runs_that_leave_their_bounds_stop_in_the_period_the_engine_stops_with_i
 
 @pytest.mark.parametrize("key, value", [("controller.ismc.switching", "sat"), ("controller.dob.order", 3),
                                         ("controller.idapbc.law", "matched"), ("actuator.tau_max", 50.0)])
-def test_a_composition_the_reference_is_not_written_for_is_refused_by_name(exe, key, value):
+def test_a_composition_the_reference_is_not_written_for_is_refused_by_name(key, value):
     scenario = flexjoint.load_scenario(PAPER).with_values({key: value})
     with pytest.raises(batch_reference.NotTheReferenceLoop, match=key.replace(".", r"\.")):
         batch_reference.parameters(scenario)
