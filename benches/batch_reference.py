@@ -50,7 +50,10 @@ def build(out_dir: Path) -> Path:
     if fresh and stamp.exists() and stamp.read_text() == " ".join(command):
         return exe
     out_dir.mkdir(parents=True, exist_ok=True)
-    done = subprocess.run(command, capture_output=True, text=True)
+    try:
+        done = subprocess.run(command, capture_output=True, text=True)
+    except OSError as e:  # no such compiler
+        raise RuntimeError(f"{command[0]}: {e.strerror}") from None
     if done.returncode != 0:
         raise RuntimeError(f"{' '.join(command)} failed:\n{done.stderr}")
     stamp.write_text(" ".join(command))

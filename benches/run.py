@@ -451,32 +451,41 @@ def main() -> None:
     # shared machine disturb single runs).
     import batch_reference
 
-    c_exe, c_params = reference_batch(scenario, n_batch)
+    try:
+        c_exe, c_params = reference_batch(scenario, n_batch)
+    except RuntimeError as why:  # no C compiler with OpenMP and libmvec here: the rows say so
+        c_exe, c_missing = None, str(why).splitlines()[-1]
+        print(f"The C+OpenMP reference could not be built ({c_missing}); its rows are left out", file=sys.stderr)
     trials, c_trials = {1: [], 2: []}, {1: [], 2: []}
     for _ in range(1 if args.quick else 3):
         for threads in (1, 2):
             trials[threads].append(batch(threads, n_batch))
-            c_result, c_table = batch_reference.run(c_exe, c_params, threads)
-            c_trials[threads].append(c_result["steps"] / c_result["wall"])
+            if c_exe is not None:
+                c_result, c_table = batch_reference.run(c_exe, c_params, threads)
+                c_trials[threads].append(c_result["steps"] / c_result["wall"])
     b1, b2 = (sorted(trials[t], key=lambda b: b["wall"])[len(trials[t]) // 2] for t in (1, 2))
     small = batch(2, n_batch // 10)
-    c_difference = reference_difference(scenario, n_batch, c_table)
     for threads, b in ((1, b1), (2, b2)):
         rate = b["steps"] / b["wall"]
-        c_rate = statistics.median(c_trials[threads])
+        against_c = (f"; {rate / statistics.median(c_trials[threads]):.2f}x the C+OpenMP reference's rate below"
+                     if c_exe is not None else "")
         row(f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}",
             f"{rate / 1e6:.1f} M scenario-steps/s", 1.0 / rate,
             f"{b['runs']} runs x 10 s at Ts = 1e-3 s in {b['wall']:.2f} s"
             + (f"; {b1['wall'] / b2['wall']:.2f}x one thread" if threads > 1 else "")
-            + f"; {rate / c_rate:.2f}x the C+OpenMP reference's rate below; wall time per scenario-step")
-    for threads in (1, 2):
-        c_rate = statistics.median(c_trials[threads])
-        row(f"C+OpenMP reference batch, {threads} thread{'s' if threads > 1 else ''}",
-            f"{c_rate / 1e6:.1f} M scenario-steps/s", 1.0 / c_rate,
-            f"benches/batch_reference.c ({' '.join(batch_reference.CFLAGS)}, libmvec's vector sine): the same "
-            f"{c_result['runs']} runs, metrics within {c_difference:.0e} of simulate_batch's; "
-            + (f"{statistics.median(c_trials[2]) / statistics.median(c_trials[1]):.2f}x one thread; "
-               if threads > 1 else "") + "trials alternated with simulate_batch's")
+            + f"{against_c}; wall time per scenario-step")
+    if c_exe is None:
+        rows.append(("C+OpenMP reference batch", "n/a", None, f"benches/batch_reference.c not built: {c_missing}"))
+    else:
+        c_difference = reference_difference(scenario, n_batch, c_table)
+        for threads in (1, 2):
+            c_rate = statistics.median(c_trials[threads])
+            row(f"C+OpenMP reference batch, {threads} thread{'s' if threads > 1 else ''}",
+                f"{c_rate / 1e6:.1f} M scenario-steps/s", 1.0 / c_rate,
+                f"benches/batch_reference.c ({' '.join(batch_reference.CFLAGS)}, libmvec's vector sine): the same "
+                f"{c_result['runs']} runs, metrics within {c_difference:.0e} of simulate_batch's; "
+                + (f"{statistics.median(c_trials[2]) / statistics.median(c_trials[1]):.2f}x one thread; "
+                   if threads > 1 else "") + "trials alternated with simulate_batch's")
     # The batch engine alone, without Python: what simulate_batch adds shows as the difference.
     engine = rust_bench("5", "batch", "2000")
     row("batch engine alone (Rust), 2 threads", f"{1e3 / engine['batch_2_ns']:.1f} M scenario-steps/s",
