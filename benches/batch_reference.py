@@ -35,8 +35,8 @@ class NotTheReferenceLoop(ValueError):
 
 
 def compile_command(exe: Path) -> list[str]:
-    """The command that compiles the C reference into `exe` ($CC, or cc)."""
-    return [os.environ.get("CC", "cc"), *CFLAGS, str(SOURCE), "-o", str(exe), "-lm"]
+    """The command that compiles the C reference into `exe` ($CC where set and not empty, else cc)."""
+    return [os.environ.get("CC") or "cc", *CFLAGS, str(SOURCE), "-o", str(exe), "-lm"]
 
 
 def build(out_dir: Path) -> Path:

@@ -181,7 +181,7 @@ def c_abi_step(rounds: int) -> dict:
     lib = target_dir() / "release/libflexjoint.a"
     exe = ROOT / "target/c/bench_step"
     exe.parent.mkdir(parents=True, exist_ok=True)
-    cc = os.environ.get("CC", "cc")
+    cc = os.environ.get("CC") or "cc"
     subprocess.run([cc, "-std=c99", "-O2", f"-I{ROOT / 'crates/flexjoint-c/include'}", str(ROOT / "examples/c/bench_step.c"),
                     str(lib), "-lgcc_s", "-lutil", "-lrt", "-lpthread", "-lm", "-ldl", "-lc", "-o", str(exe)], check=True)
     out = subprocess.run([str(exe), str(SCENARIO), str(rounds)], check=True, capture_output=True, text=True).stdout
