@@ -133,9 +133,10 @@ def batch_parameters(scenario, overrides: dict[str, np.ndarray], names: list[str
     `simulate_batch`)."""
     n = len(next(iter(overrides.values())))
     rows = np.empty((n, len(names)))
+    shared = grid(scenario)
     for i in range(n):
         one = scenario.with_values({key: float(values[i]) for key, values in overrides.items()})
-        if grid(one) != grid(scenario):
+        if grid(one) != shared:
             keys = ", ".join(key for key in overrides if key.startswith("sim."))
             raise NotTheReferenceLoop(f"{keys}: the C reference runs every run of a batch on one time grid")
         run = parameters(one)

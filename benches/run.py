@@ -78,28 +78,27 @@ def monte_carlo(scenario, n: int):
                "disturbance.tau_f[0].amplitude": rng.uniform(50.0, 150.0, n)}
 
 
-def reference_batch(scenario, n: int) -> tuple[Path, Path]:
+def reference_batch(s, overrides: dict) -> tuple[Path, Path]:
     """The C+OpenMP reference (`benches/batch_reference.c`) compiled, and the parameter file of
-    the runs of the simulate_batch rows: (program, parameters)."""
+    the runs of the simulate_batch rows (`monte_carlo`'s scenario and draws): (program, parameters)."""
     import batch_reference
 
     exe = batch_reference.build(target_dir() / "c")
-    s, overrides = monte_carlo(scenario, n)
     params = target_dir() / "c/batch_reference_params.f64"
     batch_reference.write(params, s, batch_reference.batch_parameters(s, overrides, batch_reference.fields(exe)))
     return exe, params
 
 
-def reference_difference(scenario, n: int, table) -> float:
+def reference_difference(s, overrides: dict, table) -> float:
     """The largest relative difference of the C reference's metrics (`table`) from
-    simulate_batch's on the same runs; a RuntimeError if they do not run the same periods or
-    have NaN in different places (the two would not compute the same loop)."""
+    simulate_batch's on the same runs (`monte_carlo`'s scenario and draws); a RuntimeError if
+    they do not run the same periods or have NaN in different places (the two would not compute
+    the same loop)."""
     import numpy as np
 
     import batch_reference
     import flexjoint
 
-    s, overrides = monte_carlo(scenario, n)
     engine = flexjoint.simulate_batch(s, overrides, threads=2, progress=False)
     if not np.array_equal(table[:, 0], engine["steps"]):
         raise RuntimeError("the C reference and simulate_batch ran different numbers of periods")
@@ -451,8 +450,9 @@ def main() -> None:
     # shared machine disturb single runs).
     import batch_reference
 
+    draws = monte_carlo(scenario, n_batch)
     try:
-        c_exe, c_params = reference_batch(scenario, n_batch)
+        c_exe, c_params = reference_batch(*draws)
     except RuntimeError as why:  # no C compiler with OpenMP and libmvec here: the rows say so
         c_exe, c_missing = None, str(why).splitlines()[-1]
         print(f"The C+OpenMP reference could not be built ({c_missing}); its rows are left out", file=sys.stderr)
@@ -477,7 +477,7 @@ def main() -> None:
     if c_exe is None:
         rows.append(("C+OpenMP reference batch", "n/a", None, f"benches/batch_reference.c not built: {c_missing}"))
     else:
-        c_difference = reference_difference(scenario, n_batch, c_table)
+        c_difference = reference_difference(*draws, c_table)
         for threads in (1, 2):
             c_rate = statistics.median(c_trials[threads])
             row(f"C+OpenMP reference batch, {threads} thread{'s' if threads > 1 else ''}",

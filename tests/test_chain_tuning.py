@@ -188,7 +188,8 @@ def test_the_choice_is_the_passing_set_the_robot_tracks_best(two_link):
     sets = chain_tuning.candidate_sets(search)
     assert [label for label, _ in sets] == ["rank 1", "rank 2"]  # the paths' sets are the ranks' (deduplicated)
     grid = tuning.frequency_grid(two_link.ts, search.settings.frequencies)
-    judged = [chain_tuning.judge_set(two_link, label, c, search.settings, grid) for label, c in sets]
+    steady = chain_tuning.steady_references(two_link)
+    judged = [chain_tuning.judge_set(two_link, label, c, search.settings, grid, steady) for label, c in sets]
     assert all(j.passed for j in judged) and judged[0].score != judged[1].score
     choice = chain_tuning.choose(two_link, search, lambda text: None)
     assert choice.label == min(judged, key=lambda j: j.score).label
@@ -217,14 +218,15 @@ def test_a_required_multiloop_margin_rejects_the_sets_below_it(two_link):
     search = _two_sets(two_link)
     grid = tuning.frequency_grid(two_link.ts, search.settings.frequencies)
     sets = chain_tuning.candidate_sets(search)
-    least = [min(c.multiloop_disk_margin for _, c in chain_tuning.judge_set(two_link, *s, search.settings, grid).corners)
+    steady = chain_tuning.steady_references(two_link)
+    least = [min(c.multiloop_disk_margin for _, c in chain_tuning.judge_set(two_link, *s, search.settings, grid, steady).corners)
              for s in sets]
     strict = replace(search, settings=replace(search.settings, multiloop_disk_margin=max(least) + 0.01))
     lines = []
     assert chain_tuning.choose(two_link, strict, lines.append) is None
     assert [f"least multiloop disk margin {m:.3g})" in line for m, line in zip(least, lines)] == [True, True]
     loose = replace(search, settings=replace(search.settings, multiloop_disk_margin=min(least) - 0.01))
-    assert all(chain_tuning.judge_set(two_link, *s, loose.settings, grid).passed for s in sets)
+    assert all(chain_tuning.judge_set(two_link, *s, loose.settings, grid, steady).passed for s in sets)
 
 
 def test_the_multiloop_margin_is_refused_for_one_link(tmp_path, capsys):

@@ -305,11 +305,11 @@ def _held_failure(held: dict, predicted: np.ndarray) -> str:
 
 
 def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuning.Settings,
-              frequencies: np.ndarray, steady: dict | None = None) -> SetJudgement:
+              frequencies: np.ndarray, steady: dict) -> SetJudgement:
     """The robot's checks of one set, each only if the one before passed: linear corners
     (stability, each joint's disk margin, the multiloop margin where required); nonlinear corners with the reference held, each joint
     within NONLINEAR_FACTOR of its predicted amplitude; with the scenario's reference, bounded.
-    ``steady``: the chain's :func:`steady_references`, where the caller has them already."""
+    ``steady``: the chain's :func:`steady_references` (the same for every set: computed once)."""
     tuned = chain.with_values(joint_values(candidates))
     try:
         corners = corner_checks(tuned, settings, frequencies)
@@ -318,7 +318,7 @@ def judge_set(chain: ChainScenario, label: str, candidates: list, settings: tuni
     judged = SetJudgement(label, candidates, tuned, corners, failure=_linear_failure(corners, settings, chain.ts))
     if judged.failure:
         return judged
-    judged.held = nonlinear_corners(tuned.with_values(steady or steady_references(chain)), settings.box)
+    judged.held = nonlinear_corners(tuned.with_values(steady), settings.box)
     judged.failure = _held_failure(judged.held, np.max([c.amplitudes for _, c in corners], axis=0))
     if not judged.failure:
         judged.moving = nonlinear_corners(tuned, settings.box)

@@ -97,6 +97,37 @@ fn the_three_algorithms_agree_on_random_chains() {
     }
 }
 
+/// A joint as most robot descriptions give them: origin turned by multiples of 90 degrees (rpy
+/// in floating point, cos(pi/2) = 6e-17), axis along a signed coordinate axis.
+fn right_angled(draw: &mut Draw) -> JointSpec {
+    let quarter = |draw: &mut Draw| (draw.in_range(-2.0, 2.0).floor()) * core::f64::consts::FRAC_PI_2;
+    let mut axis = [0.0; 3];
+    axis[(draw.in_range(0.0, 3.0) as usize).min(2)] = if draw.in_range(0.0, 1.0) < 0.5 { -1.0 } else { 1.0 };
+    JointSpec { origin_rpy: [quarter(draw), quarter(draw), quarter(draw)], axis, ..draw.joint() }
+}
+
+#[test]
+fn chains_turned_by_right_angles_take_the_signed_path_and_agree_with_rnea() {
+    let mut draw = Draw::new(11);
+    for n in 1..=MAX_JOINTS {
+        for _ in 0..20 {
+            let joints: Vec<JointSpec> = (0..n).map(|_| right_angled(&mut draw)).collect();
+            let chain = Chain::new(&joints, [0.0, 0.0, -9.81]).unwrap();
+            assert!(chain.signed(), "n = {n}: {joints:?}");
+            let (q, dq, ddq) = (draw.joints(n, 3.0), draw.joints(n, 2.0), draw.joints(n, 5.0));
+            // RNEA runs in the URDF frames with nalgebra's general products: an independent path.
+            let tau = rnea(&chain, &q, &dq, &ddq);
+            let back = aba(&chain, &q, &dq, &tau);
+            assert!(relative(&back[..n], &ddq[..n]) < 1e-10, "n = {n}: {}", relative(&back, &ddq));
+        }
+    }
+    // A turn that is not a right angle anywhere in the chain: the general path.
+    let mut joints: Vec<JointSpec> = (0..3).map(|_| right_angled(&mut draw)).collect();
+    assert!(Chain::new(&joints, [0.0; 3]).unwrap().signed());
+    joints[1].origin_rpy[0] += 1e-3;
+    assert!(!Chain::new(&joints, [0.0; 3]).unwrap().signed());
+}
+
 /// A pendulum hanging along +x under gravity along +x, turning about z: M = izz + m l^2 and
 /// g(q) = m g l sin q, the one-link plant of eq. 1.
 fn pendulum(mass: f64, l: f64, izz: f64) -> Chain {

@@ -6,20 +6,31 @@
 
 use super::articulated::Reduced;
 use super::blocks::{dot, Spatial};
-use super::fold::Frame;
+use super::fold::{Frame, JointFrame, SignedFrame};
 use super::{Chain, Joints, MAX_JOINTS};
 use crate::lane::{sin_cos, Lane, Wide};
 
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
 /// accelerations; inward, each link's articulated inertia and bias force (the link with
 /// everything beyond it, as it feels through its joint); outward again, the accelerations.
+#[inline]
+pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    if chain.signed() {
+        aba_in::<SignedFrame>(chain, q, dq, tau)
+    } else {
+        aba_in::<Frame>(chain, q, dq, tau)
+    }
+}
+
+/// [`aba`] with the joints' placements as `F`: [`SignedFrame`] where every O_i is a signed
+/// permutation, [`Frame`] otherwise (the same algorithm; products spared where O_i is one).
 /// Never inlined: the loop evaluates it at four RK4 stages, and four inlined copies made one
 /// function that took the compiler many minutes, for a call that costs nothing beside the
 /// algorithm.
 #[inline(never)]
-pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+fn aba_in<F: JointFrame>(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
-    let mut links = [Link::ZERO; MAX_JOINTS];
+    let mut links = [Link::<F>::ZERO; MAX_JOINTS];
     frames(chain, q, &mut links);
     outward(chain, dq, &mut links[..n]);
     let mut pivots = [Pivot::ZERO; MAX_JOINTS];
@@ -30,14 +41,14 @@ pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
 /// What the first outward pass leaves each joint: its frame X_i, c_i and its link's bias force
 /// v_i x* I_i v_i (T-eq. 67).
 #[derive(Clone, Copy)]
-struct Link {
-    x: Frame,
+struct Link<F> {
+    x: F,
     c: Spatial,
     bias: Spatial,
 }
 
-impl Link {
-    const ZERO: Link = Link { x: Frame { rotation: [[0.0; 3]; 3], translation: [0.0; 3] }, c: Spatial::ZERO, bias: Spatial::ZERO };
+impl<F: JointFrame> Link<F> {
+    const ZERO: Link<F> = Link { x: F::ZERO, c: Spatial::ZERO, bias: Spatial::ZERO };
 }
 
 /// What the inward pass leaves each joint for the accelerations: U = I^A e_z, d = U_z and
@@ -57,7 +68,7 @@ impl Pivot {
 /// plus what its child passes, carried from the tip to the base (a serial chain: only the
 /// child's are needed, none kept).
 #[inline(always)]
-fn inward(chain: &Chain, tau: &[f64], links: &[Link], pivots: &mut [Pivot]) {
+fn inward<F: JointFrame>(chain: &Chain, tau: &[f64], links: &[Link<F>], pivots: &mut [Pivot]) {
     let folded = chain.folded();
     let last = links.len() - 1;
     let (mut inertia, mut bias) = (folded[last].blocks, links[last].bias);
@@ -73,7 +84,7 @@ fn inward(chain: &Chain, tau: &[f64], links: &[Link], pivots: &mut [Pivot]) {
             let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, pivot.u));
             bias = links[i - 1].bias.add(links[i].x.force_to_parent(passed));
             inertia = folded[i - 1].blocks;
-            inertia.add_assign(&articulated.to_parent(&links[i].x));
+            inertia.add_assign(&links[i].x.inertia_to_parent(&articulated));
         }
     }
 }
@@ -82,7 +93,7 @@ fn inward(chain: &Chain, tau: &[f64], links: &[Link], pivots: &mut [Pivot]) {
 /// a_i = X_i a_i-1 + c_i + S q''_i; the base accelerates at -g, which puts every link under
 /// gravity (as in RNEA).
 #[inline(always)]
-fn accelerations(chain: &Chain, links: &[Link], pivots: &[Pivot]) -> Joints {
+fn accelerations<F: JointFrame>(chain: &Chain, links: &[Link<F>], pivots: &[Pivot]) -> Joints {
     let mut ddq = [0.0; MAX_JOINTS];
     let mut a = Spatial { angular: [0.0; 3], linear: [-chain.gravity.x, -chain.gravity.y, -chain.gravity.z] };
     for (i, (link, pivot)) in links.iter().zip(pivots).enumerate() {
@@ -103,13 +114,13 @@ fn scale(s: Spatial, k: f64) -> Spatial {
 /// Each joint's folded frame at `q` (T-eq. 77) into `links`, the sines and cosines of all joints
 /// at once as the lanes of one [`Wide`] (the crate's sine, the same bits as one at a time).
 #[inline(always)]
-fn frames(chain: &Chain, q: &[f64], links: &mut [Link; MAX_JOINTS]) {
+fn frames<F: JointFrame>(chain: &Chain, q: &[f64], links: &mut [Link<F>; MAX_JOINTS]) {
     let n = chain.n();
     let mut angles = Wide([0.0; MAX_JOINTS]);
     angles.0[..n].copy_from_slice(&q[..n]);
     let (sin, cos) = sin_cos(angles);
     for (i, (link, folded)) in links.iter_mut().zip(chain.folded()).enumerate().take(n) {
-        link.x = folded.frame(sin.lane(i), cos.lane(i));
+        link.x = F::at(folded, sin.lane(i), cos.lane(i));
     }
 }
 
@@ -117,7 +128,7 @@ fn frames(chain: &Chain, q: &[f64], links: &mut [Link; MAX_JOINTS]) {
 /// bias force v_i x* I_i v_i, the start of its articulated bias (its inertia's start is the
 /// link's own, [`Folded::blocks`](super::fold::Folded)).
 #[inline(always)]
-fn outward(chain: &Chain, dq: &[f64], links: &mut [Link]) {
+fn outward<F: JointFrame>(chain: &Chain, dq: &[f64], links: &mut [Link<F>]) {
     let mut v = Spatial::ZERO;
     for ((link, folded), &dq) in links.iter_mut().zip(chain.folded()).zip(dq) {
         v = link.x.motion_to_child(v);

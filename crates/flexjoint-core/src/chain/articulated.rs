@@ -6,7 +6,7 @@
 //! [`super::spatial::Placement::inertia_to_parent`]), skips the products with those zeros.
 
 use super::blocks::{cross, dot, matrix, Articulated, Spatial, M3, V3};
-use super::fold::Frame;
+use super::fold::{turn_z, Frame, SignedFrame};
 
 /// I^a of one joint, the blocks without their zero z row and column (T-eq. 67).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,20 +67,56 @@ impl Reduced {
         // R C (C symmetric: its column j is its row j), then C' = (R C) R^T.
         let rc = matrix(|i, j| dot(r[i], self.ll[j]));
         let c = mirrored(matrix(|i, j| dot(rc[i], r[j])));
-        // T = B' + P C': column j of P C' is p x (column j of C') = p x (row j of C').
-        let pc = [cross(p, c[0]), cross(p, c[1]), cross(p, c[2])];
-        let t = matrix(|i, j| b[i][j] + pc[j][i]);
-        // (P B'^T)_ij = (p x B'_j)_i and (-T P)_ij = (p x T_i)_j, T_i the rows.
-        let pb = [cross(p, b[0]), cross(p, b[1]), cross(p, b[2])];
-        let pt = [cross(p, t[0]), cross(p, t[1]), cross(p, t[2])];
-        let aa = mirrored(matrix(|i, j| a[i][j] + pb[j][i] + pt[i][j]));
-        Articulated { aa, al: t, ll: c }
+        translated(a, b, c, p)
     }
+
+    /// [`Reduced::to_parent`] for a placement R = O Rz(q) with O a signed permutation (T-eq. 77):
+    /// the blocks turned by Rz(q), where the zero z row and column stay zero (a 2-D rotation of
+    /// the xy parts), then their entries picked and negated by O, then the translation.
+    #[inline(always)]
+    pub fn to_parent_signed(&self, frame: &SignedFrame) -> Articulated {
+        let (s, c) = (frame.sin, frame.cos);
+        // Rz A Rz^T of the xy block: G A G^T with G = [[c, -s], [s, c]].
+        let aa = self.aa;
+        let ga = [[c * aa[0][0] - s * aa[0][1], c * aa[0][1] - s * aa[1][1]], [s * aa[0][0] + c * aa[0][1], s * aa[0][1] + c * aa[1][1]]];
+        let (xx, xy, yy) = (ga[0][0] * c - ga[0][1] * s, ga[0][0] * s + ga[0][1] * c, ga[1][0] * s + ga[1][1] * c);
+        let a = [[xx, xy, 0.0], [xy, yy, 0.0], [0.0, 0.0, 0.0]];
+        // Rz B Rz^T: B's x and y rows combined (its z row is zero), then each row turned.
+        let [b0, b1] = self.al;
+        let rb0 = [c * b0[0] - s * b1[0], c * b0[1] - s * b1[1], c * b0[2] - s * b1[2]];
+        let rb1 = [s * b0[0] + c * b1[0], s * b0[1] + c * b1[1], s * b0[2] + c * b1[2]];
+        let b = [turn_z(s, c, rb0), turn_z(s, c, rb1), [0.0; 3]];
+        // Rz C Rz^T: the rows combined, then each turned.
+        let l = self.ll;
+        let rc = [
+            [c * l[0][0] - s * l[1][0], c * l[0][1] - s * l[1][1], c * l[0][2] - s * l[1][2]],
+            [s * l[0][0] + c * l[1][0], s * l[0][1] + c * l[1][1], s * l[0][2] + c * l[1][2]],
+            l[2],
+        ];
+        let l = mirrored([turn_z(s, c, rc[0]), turn_z(s, c, rc[1]), turn_z(s, c, rc[2])]);
+        let o = &frame.origin;
+        translated(o.sandwich(&a), o.sandwich(&b), o.sandwich(&l), frame.translation)
+    }
+}
+
+/// The inertia with rotated blocks A', B', C' moved by the translation p (Featherstone 2008,
+/// eq. 2.66): [[A' + P B'^T - T P, T], [T^T, C']] with P = [p]x and T = B' + P C'.
+#[inline(always)]
+fn translated(a: M3, b: M3, c: M3, p: V3) -> Articulated {
+    // T = B' + P C': column j of P C' is p x (column j of C') = p x (row j of C').
+    let pc = [cross(p, c[0]), cross(p, c[1]), cross(p, c[2])];
+    let t = matrix(|i, j| b[i][j] + pc[j][i]);
+    // (P B'^T)_ij = (p x B'_j)_i and (-T P)_ij = (p x T_i)_j, T_i the rows.
+    let pb = [cross(p, b[0]), cross(p, b[1]), cross(p, b[2])];
+    let pt = [cross(p, t[0]), cross(p, t[1]), cross(p, t[2])];
+    let aa = mirrored(matrix(|i, j| a[i][j] + pb[j][i] + pt[i][j]));
+    Articulated { aa, al: t, ll: c }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::fold::{JointFrame, Signed};
     use crate::chain::spatial::{body_inertia, Placement};
     use nalgebra::{Matrix3, Matrix6, Vector3};
 
@@ -113,6 +149,27 @@ mod tests {
                 for (x, y) in [(ours.aa[r][c], theirs[(r, c)]), (ours.al[r][c], theirs[(r, c + 3)]), (ours.ll[r][c], theirs[(r + 3, c + 3)])] {
                     assert!((x - y).abs() < 1e-13 * full.norm(), "{r} {c}: {x} {y}");
                 }
+            }
+        }
+        // R = O Rz(q) with O a signed permutation (a cyclic shift of the axes with a sign
+        // flipped, as for a turn of 90 degrees about x): the signed path gives the general
+        // path's blocks, and its motions and forces.
+        let o: M3 = [[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]];
+        let (sin, cos) = (0.7f64.sin(), 0.7f64.cos());
+        let rz: M3 = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]];
+        let p = [translation.x, translation.y, translation.z];
+        let signed = SignedFrame { sin, cos, origin: Signed::of(&o).expect("a signed permutation"), translation: p };
+        let general = Frame { rotation: matrix(|r, c| (0..3).map(|k| o[r][k] * rz[k][c]).sum()), translation: p };
+        let (ours, theirs) = (reduced.to_parent_signed(&signed), reduced.to_parent(&general));
+        for (x, y) in [(ours.aa, theirs.aa), (ours.al, theirs.al), (ours.ll, theirs.ll)] {
+            for (a, b) in x.iter().flatten().zip(y.iter().flatten()) {
+                assert!((a - b).abs() < 1e-14 * full.norm(), "{x:?} {y:?}");
+            }
+        }
+        let m = Spatial { angular: [0.3, -0.8, 0.5], linear: [1.1, 0.4, -0.6] };
+        for (x, y) in [(signed.motion_to_child(m), general.motion_to_child(m)), (signed.force_to_parent(m), general.force_to_parent(m))] {
+            for (a, b) in x.angular.iter().chain(&x.linear).zip(y.angular.iter().chain(&y.linear)) {
+                assert!((a - b).abs() < 1e-15, "{x:?} {y:?}");
             }
         }
         // I^a m for a motion without z parts.

@@ -12,13 +12,16 @@
 
 use nalgebra::Vector3;
 
-use super::blocks::{add, cross, dot, mul, mul_t, Articulated, Body, Spatial, M3, V3};
+use super::articulated::Reduced;
+use super::blocks::{add, cross, dot, matrix, mul, mul_t, Articulated, Body, Spatial, M3, V3};
 use super::Joint;
 
 /// A joint in its folded frame (T-eq. 77): its fixed part O_i, p_i and its link's inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Folded {
     pub origin: M3,
+    /// O_i as a signed permutation, where it is one ([`Signed::of`]).
+    pub signed: Option<Signed>,
     pub translation: V3,
     pub body: Body,
     /// `body` as the blocks the inward pass starts from.
@@ -57,8 +60,10 @@ impl Folded {
             moment: mul_t(frame, [moment.x, moment.y, moment.z]),
             about_origin: sandwich(frame, &about_origin, frame),
         };
+        let origin = sandwich(previous, &origin_rotation, frame);
         Folded {
-            origin: sandwich(previous, &origin_rotation, frame),
+            origin,
+            signed: Signed::of(&origin),
             translation: mul_t(previous, [o.translation.x, o.translation.y, o.translation.z]),
             body,
             blocks: body.blocks(),
@@ -75,6 +80,94 @@ impl Folded {
     }
 }
 
+/// A rotation that is a signed permutation: row r of it is sign_r e_(index_r)^T, so
+/// (O x)_r = sign_r x_(index_r). Most robot descriptions turn each joint's frame by multiples of
+/// 90 degrees (the Panda's O_i are 1 and turns of +-90 degrees about x), and then the ABA moves
+/// its quantities through O_i by picking and negating entries instead of 3x3 products.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signed {
+    pub index: [usize; 3],
+    pub sign: [f64; 3],
+    /// O^T's: (O^T x)_c = back_sign_c x_(back_c).
+    pub back: [usize; 3],
+    pub back_sign: [f64; 3],
+}
+
+/// How far an entry of O may be from 0 or +-1 and O still count as a signed permutation: the
+/// rounding of rpy angles that are multiples of pi/2 (cos(pi/2) = 6.1e-17 in floating point).
+const SIGNED_TOLERANCE: f64 = 1e-12;
+
+impl Signed {
+    /// `o` as a signed permutation, if every entry is within [`SIGNED_TOLERANCE`] of 0 or +-1
+    /// (one +-1 per row and column). The entries are then taken as exact: the chain's dynamics
+    /// move by the rounding of O (a few 1e-17), and its q'' in its last bits.
+    pub fn of(o: &M3) -> Option<Signed> {
+        let mut index = [0; 3];
+        let mut sign = [0.0; 3];
+        let mut back = [usize::MAX; 3];
+        let mut back_sign = [0.0; 3];
+        for (r, row) in o.iter().enumerate() {
+            let ones: usize = row.iter().filter(|x| (x.abs() - 1.0).abs() < SIGNED_TOLERANCE).count();
+            let zeros: usize = row.iter().filter(|x| x.abs() < SIGNED_TOLERANCE).count();
+            let c = row.iter().position(|x| (x.abs() - 1.0).abs() < SIGNED_TOLERANCE)?;
+            if ones != 1 || zeros != 2 || back[c] != usize::MAX {
+                return None;
+            }
+            (index[r], sign[r]) = (c, row[c].signum());
+            (back[c], back_sign[c]) = (r, row[c].signum());
+        }
+        Some(Signed { index, sign, back, back_sign })
+    }
+
+    /// O x.
+    #[inline(always)]
+    pub fn times(&self, x: V3) -> V3 {
+        let (i, s) = (self.index, self.sign);
+        [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
+    }
+
+    /// O^T x.
+    #[inline(always)]
+    pub fn times_t(&self, x: V3) -> V3 {
+        let (i, s) = (self.back, self.back_sign);
+        [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
+    }
+
+    /// O m O^T: (O m O^T)_rc = sign_r sign_c m_(index_r, index_c).
+    #[inline(always)]
+    pub fn sandwich(&self, m: &M3) -> M3 {
+        let (i, s) = (self.index, self.sign);
+        matrix(|r, c| s[r] * s[c] * m[i[r]][i[c]])
+    }
+}
+
+/// Rz(q) x for (sin q, cos q): x and y turned, z kept.
+#[inline(always)]
+pub fn turn_z(sin: f64, cos: f64, x: V3) -> V3 {
+    [cos * x[0] - sin * x[1], sin * x[0] + cos * x[1], x[2]]
+}
+
+/// Rz(q)^T x.
+#[inline(always)]
+pub fn turn_z_t(sin: f64, cos: f64, x: V3) -> V3 {
+    [cos * x[0] + sin * x[1], cos * x[1] - sin * x[0], x[2]]
+}
+
+/// A joint's placement as the articulated-body algorithm moves its quantities to the child's
+/// frame and back (T-eq. 60): [`Frame`], R = O Rz(q) as one 3x3, for any chain, or
+/// [`SignedFrame`], Rz(q) then O, for chains whose every O is a signed permutation.
+pub trait JointFrame: Copy {
+    const ZERO: Self;
+    /// The placement of `folded` at (sin q, cos q).
+    fn at(folded: &Folded, sin: f64, cos: f64) -> Self;
+    /// A motion of the parent's frame in the child's: (R^T w, R^T (v + w x p)).
+    fn motion_to_child(&self, m: Spatial) -> Spatial;
+    /// A force of the child's frame in the parent's: (R n + p x R f, R f).
+    fn force_to_parent(&self, f: Spatial) -> Spatial;
+    /// X^T I^a X: the articulated inertia a joint passes, in the parent's frame.
+    fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated;
+}
+
 /// A folded joint's moving frame in the previous one: x_parent = rotation x_child + translation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
@@ -82,25 +175,100 @@ pub struct Frame {
     pub translation: V3,
 }
 
-impl Frame {
-    /// A motion of the parent's frame in the child's (T-eq. 60): (R^T w, R^T (v + w x p)).
+impl JointFrame for Frame {
+    const ZERO: Frame = Frame { rotation: [[0.0; 3]; 3], translation: [0.0; 3] };
+
     #[inline(always)]
-    pub fn motion_to_child(&self, m: Spatial) -> Spatial {
+    fn at(folded: &Folded, sin: f64, cos: f64) -> Frame {
+        folded.frame(sin, cos)
+    }
+
+    #[inline(always)]
+    fn motion_to_child(&self, m: Spatial) -> Spatial {
         let r = &self.rotation;
         Spatial { angular: mul_t(r, m.angular), linear: mul_t(r, add(m.linear, cross(m.angular, self.translation))) }
     }
 
-    /// A force of the child's frame in the parent's (T-eq. 60): (R n + p x R f, R f).
     #[inline(always)]
-    pub fn force_to_parent(&self, f: Spatial) -> Spatial {
+    fn force_to_parent(&self, f: Spatial) -> Spatial {
         let linear = mul(&self.rotation, f.linear);
         Spatial { angular: add(mul(&self.rotation, f.angular), cross(self.translation, linear)), linear }
+    }
+
+    #[inline(always)]
+    fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated {
+        inertia.to_parent(self)
+    }
+}
+
+/// A joint's placement kept as its factors (T-eq. 77): R = O Rz(q) with O a signed
+/// permutation, applied as Rz(q) (four products per vector) and then O (entries picked and
+/// negated), translation p.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SignedFrame {
+    pub sin: f64,
+    pub cos: f64,
+    pub origin: Signed,
+    pub translation: V3,
+}
+
+impl JointFrame for SignedFrame {
+    const ZERO: SignedFrame = SignedFrame {
+        sin: 0.0,
+        cos: 1.0,
+        origin: Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] },
+        translation: [0.0; 3],
+    };
+
+    #[inline(always)]
+    fn at(folded: &Folded, sin: f64, cos: f64) -> SignedFrame {
+        let origin = folded.signed.unwrap_or(Self::ZERO.origin);
+        SignedFrame { sin, cos, origin, translation: folded.translation }
+    }
+
+    #[inline(always)]
+    fn motion_to_child(&self, m: Spatial) -> Spatial {
+        let to_child = |x: V3| turn_z_t(self.sin, self.cos, self.origin.times_t(x));
+        Spatial { angular: to_child(m.angular), linear: to_child(add(m.linear, cross(m.angular, self.translation))) }
+    }
+
+    #[inline(always)]
+    fn force_to_parent(&self, f: Spatial) -> Spatial {
+        let to_parent = |x: V3| self.origin.times(turn_z(self.sin, self.cos, x));
+        let linear = to_parent(f.linear);
+        Spatial { angular: add(to_parent(f.angular), cross(self.translation, linear)), linear }
+    }
+
+    #[inline(always)]
+    fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated {
+        inertia.to_parent_signed(self)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_turn_by_right_angles_is_a_signed_permutation_and_no_other_is() {
+        let (c, s) = (core::f64::consts::FRAC_PI_2.cos(), core::f64::consts::FRAC_PI_2.sin());
+        assert!(c != 0.0); // rounding: 6e-17
+        let about_x = [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]];
+        let signed = Signed::of(&about_x).expect("a turn of 90 degrees about x");
+        assert_eq!((signed.index, signed.sign), ([0, 2, 1], [1.0, -1.0, 1.0]));
+        let x = [0.3, -0.7, 1.9];
+        assert_eq!(signed.times(x), [0.3, -1.9, -0.7]);
+        assert_eq!(signed.times_t(signed.times(x)), x);
+        // O m O^T = (O^T)^T m O^T, by the general product.
+        let exact = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
+        let transposed: M3 = core::array::from_fn(|r| core::array::from_fn(|c| exact[c][r]));
+        let m = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 9.0]];
+        assert_eq!(signed.sandwich(&m), sandwich(&transposed, &m, &transposed));
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        assert_eq!(Signed::of(&[[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), None);
+        // Two rows picking one entry: no permutation.
+        assert_eq!(Signed::of(&[[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), None);
+    }
 
     #[test]
     fn the_axis_frame_is_a_rotation_taking_z_to_the_axis() {

@@ -119,6 +119,8 @@ pub struct Chain {
     /// The joints in their folded frames (T-eq. 77), for the articulated-body algorithm.
     folded: [Folded; MAX_JOINTS],
     n: usize,
+    /// Every joint's O_i is a signed permutation ([`Chain::signed`]).
+    signed: bool,
     /// Gravity in the base frame [m/s^2].
     pub gravity: Vector3<f64>,
 }
@@ -200,7 +202,9 @@ impl Chain {
         for (i, spec) in joints.iter().enumerate() {
             prepared[i] = spec.prepared().map_err(|e| at(i, e))?;
         }
-        Ok(Chain { joints: prepared, folded: folded(&prepared), n: joints.len(), gravity })
+        let folded = folded(&prepared);
+        let signed = folded[..joints.len()].iter().all(|f| f.signed.is_some());
+        Ok(Chain { joints: prepared, folded, n: joints.len(), signed, gravity })
     }
 
     /// Number of joints.
@@ -211,6 +215,12 @@ impl Chain {
     /// The joints, base to tip.
     pub fn joints(&self) -> &[Joint] {
         &self.joints[..self.n]
+    }
+
+    /// Whether every joint's fixed rotation O_i is a signed permutation (T-eq. 77,
+    /// [`fold::Signed`]): then the ABA applies it by picking and negating entries.
+    pub fn signed(&self) -> bool {
+        self.signed
     }
 
     /// The joints in their folded frames (T-eq. 77), base to tip; past `n`, padding.
