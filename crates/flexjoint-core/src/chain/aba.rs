@@ -8,7 +8,7 @@ use super::articulated::Reduced;
 use super::blocks::{dot, Spatial};
 use super::fold::{Frame, JointFrame, SignedFrame};
 use super::{Chain, Joints, MAX_JOINTS};
-use crate::lane::{sin_cos, Lane, Wide};
+use crate::lane::{sin_cos_8, Lane, Wide};
 
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
 /// accelerations; inward, each link's articulated inertia and bias force (the link with
@@ -28,7 +28,7 @@ pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
 /// function that took the compiler many minutes, for a call that costs nothing beside the
 /// algorithm.
 #[inline(never)]
-fn aba_in<F: JointFrame>(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+fn aba_in<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
     let mut links = [Link::<F>::ZERO; MAX_JOINTS];
     frames(chain, q, &mut links);
@@ -47,7 +47,7 @@ struct Link<F> {
     bias: Spatial,
 }
 
-impl<F: JointFrame> Link<F> {
+impl<'c, F: JointFrame<'c>> Link<F> {
     const ZERO: Link<F> = Link { x: F::ZERO, c: Spatial::ZERO, bias: Spatial::ZERO };
 }
 
@@ -68,7 +68,7 @@ impl Pivot {
 /// plus what its child passes, carried from the tip to the base (a serial chain: only the
 /// child's are needed, none kept).
 #[inline(always)]
-fn inward<F: JointFrame>(chain: &Chain, tau: &[f64], links: &[Link<F>], pivots: &mut [Pivot]) {
+fn inward<'c, F: JointFrame<'c>>(chain: &Chain, tau: &[f64], links: &[Link<F>], pivots: &mut [Pivot]) {
     let folded = chain.folded();
     let last = links.len() - 1;
     let (mut inertia, mut bias) = (folded[last].blocks, links[last].bias);
@@ -93,7 +93,7 @@ fn inward<F: JointFrame>(chain: &Chain, tau: &[f64], links: &[Link<F>], pivots: 
 /// a_i = X_i a_i-1 + c_i + S q''_i; the base accelerates at -g, which puts every link under
 /// gravity (as in RNEA).
 #[inline(always)]
-fn accelerations<F: JointFrame>(chain: &Chain, links: &[Link<F>], pivots: &[Pivot]) -> Joints {
+fn accelerations<'c, F: JointFrame<'c>>(chain: &Chain, links: &[Link<F>], pivots: &[Pivot]) -> Joints {
     let mut ddq = [0.0; MAX_JOINTS];
     let mut a = Spatial { angular: [0.0; 3], linear: [-chain.gravity.x, -chain.gravity.y, -chain.gravity.z] };
     for (i, (link, pivot)) in links.iter().zip(pivots).enumerate() {
@@ -112,13 +112,14 @@ fn scale(s: Spatial, k: f64) -> Spatial {
 }
 
 /// Each joint's folded frame at `q` (T-eq. 77) into `links`, the sines and cosines of all joints
-/// at once as the lanes of one [`Wide`] (the crate's sine, the same bits as one at a time).
+/// at once as the lanes of one vector ([`sin_cos_8`]: the crate's sine, the same bits as one at
+/// a time).
 #[inline(always)]
-fn frames<F: JointFrame>(chain: &Chain, q: &[f64], links: &mut [Link<F>; MAX_JOINTS]) {
+fn frames<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], links: &mut [Link<F>; MAX_JOINTS]) {
     let n = chain.n();
     let mut angles = Wide([0.0; MAX_JOINTS]);
     angles.0[..n].copy_from_slice(&q[..n]);
-    let (sin, cos) = sin_cos(angles);
+    let (sin, cos) = sin_cos_8(angles);
     for (i, (link, folded)) in links.iter_mut().zip(chain.folded()).enumerate().take(n) {
         link.x = F::at(folded, sin.lane(i), cos.lane(i));
     }
@@ -128,7 +129,7 @@ fn frames<F: JointFrame>(chain: &Chain, q: &[f64], links: &mut [Link<F>; MAX_JOI
 /// bias force v_i x* I_i v_i, the start of its articulated bias (its inertia's start is the
 /// link's own, [`Folded::blocks`](super::fold::Folded)).
 #[inline(always)]
-fn outward<F: JointFrame>(chain: &Chain, dq: &[f64], links: &mut [Link<F>]) {
+fn outward<'c, F: JointFrame<'c>>(chain: &Chain, dq: &[f64], links: &mut [Link<F>]) {
     let mut v = Spatial::ZERO;
     for ((link, folded), &dq) in links.iter_mut().zip(chain.folded()).zip(dq) {
         v = link.x.motion_to_child(v);

@@ -82,21 +82,20 @@ impl Reduced {
         let (xx, xy, yy) = (ga[0][0] * c - ga[0][1] * s, ga[0][0] * s + ga[0][1] * c, ga[1][0] * s + ga[1][1] * c);
         let a = [[xx, xy, 0.0], [xy, yy, 0.0], [0.0, 0.0, 0.0]];
         // Rz B Rz^T: B's x and y rows combined (its z row is zero), then each row turned.
-        let [b0, b1] = self.al;
-        let rb0 = [c * b0[0] - s * b1[0], c * b0[1] - s * b1[1], c * b0[2] - s * b1[2]];
-        let rb1 = [s * b0[0] + c * b1[0], s * b0[1] + c * b1[1], s * b0[2] + c * b1[2]];
-        let b = [turn_z(s, c, rb0), turn_z(s, c, rb1), [0.0; 3]];
+        let [b0, b1] = turn_rows(s, c, self.al[0], self.al[1]);
+        let b = [turn_z(s, c, b0), turn_z(s, c, b1), [0.0; 3]];
         // Rz C Rz^T: the rows combined, then each turned.
-        let l = self.ll;
-        let rc = [
-            [c * l[0][0] - s * l[1][0], c * l[0][1] - s * l[1][1], c * l[0][2] - s * l[1][2]],
-            [s * l[0][0] + c * l[1][0], s * l[0][1] + c * l[1][1], s * l[0][2] + c * l[1][2]],
-            l[2],
-        ];
-        let l = mirrored([turn_z(s, c, rc[0]), turn_z(s, c, rc[1]), turn_z(s, c, rc[2])]);
+        let [l0, l1] = turn_rows(s, c, self.ll[0], self.ll[1]);
+        let l = mirrored([turn_z(s, c, l0), turn_z(s, c, l1), turn_z(s, c, self.ll[2])]);
         let o = &frame.origin;
         translated(o.sandwich(&a), o.sandwich(&b), o.sandwich(&l), frame.translation)
     }
+}
+
+/// The x and y rows of Rz M from M's rows x and y: (c x - s y, s x + c y).
+#[inline(always)]
+fn turn_rows(s: f64, c: f64, x: V3, y: V3) -> [V3; 2] {
+    [[c * x[0] - s * y[0], c * x[1] - s * y[1], c * x[2] - s * y[2]], [s * x[0] + c * y[0], s * x[1] + c * y[1], s * x[2] + c * y[2]]]
 }
 
 /// The inertia with rotated blocks A', B', C' moved by the translation p (Featherstone 2008,
@@ -158,7 +157,8 @@ mod tests {
         let (sin, cos) = (0.7f64.sin(), 0.7f64.cos());
         let rz: M3 = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]];
         let p = [translation.x, translation.y, translation.z];
-        let signed = SignedFrame { sin, cos, origin: Signed::of(&o).expect("a signed permutation"), translation: p };
+        let origin = Signed::of(&o).expect("a signed permutation");
+        let signed = SignedFrame { sin, cos, origin: &origin, translation: p };
         let general = Frame { rotation: matrix(|r, c| (0..3).map(|k| o[r][k] * rz[k][c]).sum()), translation: p };
         let (ours, theirs) = (reduced.to_parent_signed(&signed), reduced.to_parent(&general));
         for (x, y) in [(ours.aa, theirs.aa), (ours.al, theirs.al), (ours.ll, theirs.ll)] {

@@ -98,6 +98,9 @@ pub struct Signed {
 const SIGNED_TOLERANCE: f64 = 1e-12;
 
 impl Signed {
+    /// The identity.
+    pub const IDENTITY: Signed = Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] };
+
     /// `o` as a signed permutation, if every entry is within [`SIGNED_TOLERANCE`] of 0 or +-1
     /// (one +-1 per row and column). The entries are then taken as exact: the chain's dynamics
     /// move by the rounding of O (a few 1e-17), and its q'' in its last bits.
@@ -156,10 +159,10 @@ pub fn turn_z_t(sin: f64, cos: f64, x: V3) -> V3 {
 /// A joint's placement as the articulated-body algorithm moves its quantities to the child's
 /// frame and back (T-eq. 60): [`Frame`], R = O Rz(q) as one 3x3, for any chain, or
 /// [`SignedFrame`], Rz(q) then O, for chains whose every O is a signed permutation.
-pub trait JointFrame: Copy {
+pub trait JointFrame<'c>: Copy {
     const ZERO: Self;
     /// The placement of `folded` at (sin q, cos q).
-    fn at(folded: &Folded, sin: f64, cos: f64) -> Self;
+    fn at(folded: &'c Folded, sin: f64, cos: f64) -> Self;
     /// A motion of the parent's frame in the child's: (R^T w, R^T (v + w x p)).
     fn motion_to_child(&self, m: Spatial) -> Spatial;
     /// A force of the child's frame in the parent's: (R n + p x R f, R f).
@@ -175,7 +178,7 @@ pub struct Frame {
     pub translation: V3,
 }
 
-impl JointFrame for Frame {
+impl JointFrame<'_> for Frame {
     const ZERO: Frame = Frame { rotation: [[0.0; 3]; 3], translation: [0.0; 3] };
 
     #[inline(always)]
@@ -203,26 +206,24 @@ impl JointFrame for Frame {
 
 /// A joint's placement kept as its factors (T-eq. 77): R = O Rz(q) with O a signed
 /// permutation, applied as Rz(q) (four products per vector) and then O (entries picked and
-/// negated), translation p.
+/// negated), translation p. O is the joint's own (a reference: the ABA makes a frame per joint
+/// per evaluation, and O does not move).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SignedFrame {
+pub struct SignedFrame<'c> {
     pub sin: f64,
     pub cos: f64,
-    pub origin: Signed,
+    pub origin: &'c Signed,
     pub translation: V3,
 }
 
-impl JointFrame for SignedFrame {
-    const ZERO: SignedFrame = SignedFrame {
-        sin: 0.0,
-        cos: 1.0,
-        origin: Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] },
-        translation: [0.0; 3],
-    };
+impl<'c> JointFrame<'c> for SignedFrame<'c> {
+    const ZERO: SignedFrame<'c> = SignedFrame { sin: 0.0, cos: 1.0, origin: &Signed::IDENTITY, translation: [0.0; 3] };
 
+    /// Only for a joint whose O is a signed permutation: [`super::aba`] takes this path only for
+    /// a chain whose every joint's is ([`super::Chain::signed`]).
     #[inline(always)]
-    fn at(folded: &Folded, sin: f64, cos: f64) -> SignedFrame {
-        let origin = folded.signed.unwrap_or(Self::ZERO.origin);
+    fn at(folded: &'c Folded, sin: f64, cos: f64) -> SignedFrame<'c> {
+        let origin = folded.signed.as_ref().expect("the signed path for a joint whose O is no signed permutation");
         SignedFrame { sin, cos, origin, translation: folded.translation }
     }
 

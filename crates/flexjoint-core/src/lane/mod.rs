@@ -17,12 +17,14 @@
 //! types, one intrinsic per operation, compiled with AVX2/AVX-512 enabled and chosen at run
 //! time.
 
+pub mod angles;
 pub mod pair;
 pub mod sine;
 pub mod tanh;
 #[cfg(target_arch = "x86_64")]
 pub mod x86;
 
+pub use angles::sin_cos_8;
 pub use pair::Pair;
 pub use sine::{cos, sin, sin_cos};
 pub use tanh::tanh;
