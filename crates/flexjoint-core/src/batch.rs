@@ -24,7 +24,7 @@ use crate::control::{ControllerModel, ControllerShape};
 use crate::disturbance::{SharedSines, SinesShape};
 use crate::error::ConfigError;
 use crate::friction::{Friction, MotorFriction, NoFriction};
-use crate::lane::{Lane, Wide};
+use crate::lane::{Isa, Lane, Wide};
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, States};
 use crate::sensor::{Ideal, Sense, Sensor};
@@ -122,33 +122,12 @@ pub fn run_batch_threads(
     Ok(())
 }
 
-/// The most runs one kernel steps side by side (eight, in an AVX-512 register).
+/// The most runs one kernel steps side by side (sixteen, in two AVX-512 registers).
 pub const MAX_WIDTH: usize = 16;
 
-/// The vector instructions the kernels use, chosen at run time: AVX-512F (eight runs in a
-/// register), AVX2 (four), or none (four runs as plain arrays). Every choice computes the
-/// scalar operations lane by lane, so the rows do not depend on it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Isa {
-    Avx512,
-    Avx2,
-    Portable,
-}
-
+/// The batch's kernel for each instruction set: a pair of registers (AVX-512F, AVX2) or four
+/// plain lanes.
 impl Isa {
-    fn detect() -> Isa {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        {
-            if std::is_x86_feature_detected!("avx512f") {
-                return Isa::Avx512;
-            }
-            if std::is_x86_feature_detected!("avx2") {
-                return Isa::Avx2;
-            }
-        }
-        Isa::Portable
-    }
-
     /// Runs side by side in one kernel.
     fn width(self) -> usize {
         match self {

@@ -4,6 +4,8 @@
 //! S = e_z, U = I^A S is a column of I^A, d = its z entry, and I^a = I^A - U U^T / d passes to
 //! the parent without its zero row and column ([`super::articulated`]).
 
+use core::mem::MaybeUninit;
+
 use super::articulated::Reduced;
 use super::blocks::{dot, Spatial};
 use super::fold::{Frame, JointFrame, SignedFrame};
@@ -30,12 +32,11 @@ pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
 #[inline(never)]
 fn aba_in<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
-    let mut links = [Link::<F>::ZERO; MAX_JOINTS];
-    frames(chain, q, &mut links);
-    outward(chain, dq, &mut links[..n]);
+    let mut room = [const { MaybeUninit::<Link<F>>::uninit() }; MAX_JOINTS];
+    let links = outward(chain, q, dq, &mut room);
     let mut pivots = [Pivot::ZERO; MAX_JOINTS];
-    inward(chain, tau, &links[..n], &mut pivots[..n]);
-    accelerations(chain, &links[..n], &pivots[..n])
+    inward(chain, tau, links, &mut pivots[..n]);
+    accelerations(chain, links, &pivots[..n])
 }
 
 /// What the first outward pass leaves each joint: its frame X_i, c_i and its link's bias force
@@ -45,10 +46,6 @@ struct Link<F> {
     x: F,
     c: Spatial,
     bias: Spatial,
-}
-
-impl<'c, F: JointFrame<'c>> Link<F> {
-    const ZERO: Link<F> = Link { x: F::ZERO, c: Spatial::ZERO, bias: Spatial::ZERO };
 }
 
 /// What the inward pass leaves each joint for the accelerations: U = I^A e_z, d = U_z and
@@ -111,30 +108,30 @@ fn scale(s: Spatial, k: f64) -> Spatial {
     Spatial { angular: [w[0] * k, w[1] * k, w[2] * k], linear: [v[0] * k, v[1] * k, v[2] * k] }
 }
 
-/// Each joint's folded frame at `q` (T-eq. 77) into `links`, the sines and cosines of all joints
-/// at once as the lanes of one vector ([`sin_cos_8`]: the crate's sine, the same bits as one at
-/// a time).
+/// The outward pass (T-eq. 67): each joint's folded frame X_i at q_i (T-eq. 77),
+/// v_i = X_i v_i-1 + e_z q'_i, c_i = v_i x e_z q'_i, and each link's bias force v_i x* I_i v_i,
+/// the start of its articulated bias (its inertia's start is the link's own,
+/// [`Folded::blocks`](super::fold::Folded)). The sines and cosines of all joints come at once,
+/// as the lanes of one vector in the chain's registers ([`sin_cos_8`]: the crate's sine, the
+/// same bits as one at a time).
+///
+/// The links are written into `room`, which is not filled first. A fill with a constant (the
+/// signed path's links hold a reference, so not all zero bits) was eight calls of `memcpy` per
+/// evaluation; an array built by value (`array::from_fn`) was one copy of all of it
+/// (docs/performance.md).
 #[inline(always)]
-fn frames<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], links: &mut [Link<F>; MAX_JOINTS]) {
+fn outward<'c, 'r, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], room: &'r mut [MaybeUninit<Link<F>>; MAX_JOINTS]) -> &'r [Link<F>] {
     let n = chain.n();
-    let mut angles = Wide([0.0; MAX_JOINTS]);
-    angles.0[..n].copy_from_slice(&q[..n]);
-    let (sin, cos) = sin_cos_8(angles);
-    for (i, (link, folded)) in links.iter_mut().zip(chain.folded()).enumerate().take(n) {
-        link.x = F::at(folded, sin.lane(i), cos.lane(i));
-    }
-}
-
-/// The outward pass (T-eq. 67): v_i = X_i v_i-1 + e_z q'_i, c_i = v_i x e_z q'_i, and each link's
-/// bias force v_i x* I_i v_i, the start of its articulated bias (its inertia's start is the
-/// link's own, [`Folded::blocks`](super::fold::Folded)).
-#[inline(always)]
-fn outward<'c, F: JointFrame<'c>>(chain: &Chain, dq: &[f64], links: &mut [Link<F>]) {
+    let angles = Wide(core::array::from_fn(|i| if i < n { q[i] } else { 0.0 }));
+    let (sin, cos) = sin_cos_8(chain.isa(), angles);
     let mut v = Spatial::ZERO;
-    for ((link, folded), &dq) in links.iter_mut().zip(chain.folded()).zip(dq) {
-        v = link.x.motion_to_child(v);
-        v.angular[2] += dq;
-        link.c = v.cross_z(dq);
-        link.bias = v.cross_force(folded.body.times(v));
+    for (i, (link, folded)) in room.iter_mut().zip(chain.folded()).enumerate().take(n) {
+        let x = F::at(folded, sin.lane(i), cos.lane(i));
+        v = x.motion_to_child(v);
+        v.angular[2] += dq[i];
+        link.write(Link { x, c: v.cross_z(dq[i]), bias: v.cross_force(folded.body.times(v)) });
     }
+    // SAFETY: the loop above wrote the first n entries (n <= MAX_JOINTS), and a
+    // `MaybeUninit<Link<F>>` has the layout of a `Link<F>`.
+    unsafe { core::slice::from_raw_parts(room.as_ptr().cast::<Link<F>>(), n) }
 }

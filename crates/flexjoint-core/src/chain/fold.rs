@@ -98,9 +98,6 @@ pub struct Signed {
 const SIGNED_TOLERANCE: f64 = 1e-12;
 
 impl Signed {
-    /// The identity.
-    pub const IDENTITY: Signed = Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] };
-
     /// `o` as a signed permutation, if every entry is within [`SIGNED_TOLERANCE`] of 0 or +-1
     /// (one +-1 per row and column). The entries are then taken as exact: the chain's dynamics
     /// move by the rounding of O (a few 1e-17), and its q'' in its last bits.
@@ -160,7 +157,6 @@ pub fn turn_z_t(sin: f64, cos: f64, x: V3) -> V3 {
 /// frame and back (T-eq. 60): [`Frame`], R = O Rz(q) as one 3x3, for any chain, or
 /// [`SignedFrame`], Rz(q) then O, for chains whose every O is a signed permutation.
 pub trait JointFrame<'c>: Copy {
-    const ZERO: Self;
     /// The placement of `folded` at (sin q, cos q).
     fn at(folded: &'c Folded, sin: f64, cos: f64) -> Self;
     /// A motion of the parent's frame in the child's: (R^T w, R^T (v + w x p)).
@@ -179,8 +175,6 @@ pub struct Frame {
 }
 
 impl JointFrame<'_> for Frame {
-    const ZERO: Frame = Frame { rotation: [[0.0; 3]; 3], translation: [0.0; 3] };
-
     #[inline(always)]
     fn at(folded: &Folded, sin: f64, cos: f64) -> Frame {
         folded.frame(sin, cos)
@@ -217,8 +211,6 @@ pub struct SignedFrame<'c> {
 }
 
 impl<'c> JointFrame<'c> for SignedFrame<'c> {
-    const ZERO: SignedFrame<'c> = SignedFrame { sin: 0.0, cos: 1.0, origin: &Signed::IDENTITY, translation: [0.0; 3] };
-
     /// Only for a joint whose O is a signed permutation: [`super::aba`] takes this path only for
     /// a chain whose every joint's is ([`super::Chain::signed`]).
     #[inline(always)]

@@ -39,6 +39,7 @@ use core::fmt;
 use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::error::ConfigError;
+use crate::lane::Isa;
 use crate::math::{cos, sin};
 use fold::{axis_frame, Folded};
 use spatial::{body_inertia, skew, Placement};
@@ -121,6 +122,8 @@ pub struct Chain {
     n: usize,
     /// Every joint's O_i is a signed permutation ([`Chain::signed`]).
     signed: bool,
+    /// The processor's vector instructions, found once: the ABA computes its sines in them.
+    isa: Isa,
     /// Gravity in the base frame [m/s^2].
     pub gravity: Vector3<f64>,
 }
@@ -204,7 +207,7 @@ impl Chain {
         }
         let folded = folded(&prepared);
         let signed = folded[..joints.len()].iter().all(|f| f.signed.is_some());
-        Ok(Chain { joints: prepared, folded, n: joints.len(), signed, gravity })
+        Ok(Chain { joints: prepared, folded, n: joints.len(), signed, isa: Isa::detect(), gravity })
     }
 
     /// Number of joints.
@@ -221,6 +224,11 @@ impl Chain {
     /// [`fold::Signed`]): then the ABA applies it by picking and negating entries.
     pub fn signed(&self) -> bool {
         self.signed
+    }
+
+    /// The vector instructions the ABA's sines run in ([`crate::lane::sin_cos_8`]).
+    pub(crate) fn isa(&self) -> Isa {
+        self.isa
     }
 
     /// The joints in their folded frames (T-eq. 77), base to tip; past `n`, padding.

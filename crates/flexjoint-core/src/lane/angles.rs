@@ -1,29 +1,27 @@
 //! The sines and cosines of up to eight angles at once (a chain's joints, T-eq. 77), in the
 //! widest vector registers the processor has: one AVX-512 register, two AVX ones, or the
-//! portable [`Wide`], chosen at run time. Every lane of each is the scalar [`sin_cos`]
+//! portable [`Wide`], chosen at run time ([`Isa`]). Every lane of each is the scalar [`sin_cos`]
 //! (the module docs of [`super`]), so the choice changes the time, never the bits.
 //!
 //! Why not leave it to [`Wide`]: at the default x86-64 target a `Wide<8>` is eight scalar
 //! evaluations, and in the articulated-body algorithm they were about a sixth of its time
 //! (docs/performance.md).
 
-use super::{sin_cos, Wide};
+use super::{sin_cos, Isa, Wide};
 
-/// (sin x, cos x) lane by lane, the bits of [`sin_cos`] of each lane alone.
+/// (sin x, cos x) lane by lane, the bits of [`sin_cos`] of each lane alone, in the registers of
+/// `isa` (the processor's, found once by [`Isa::detect`] and kept by the caller).
 #[inline]
-pub fn sin_cos_8(x: Wide<8>) -> (Wide<8>, Wide<8>) {
-    #[cfg(all(target_arch = "x86_64", feature = "std"))]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { in_avx512(x) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { in_avx2(x) };
-        }
+pub(crate) fn sin_cos_8(isa: Isa, x: Wide<8>) -> (Wide<8>, Wide<8>) {
+    match isa {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        // SAFETY: an `Isa::Avx512` exists only where the processor has AVX-512F.
+        Isa::Avx512 => unsafe { in_avx512(x) },
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        // SAFETY: an `Isa::Avx2` exists only where the processor has AVX2.
+        Isa::Avx2 => unsafe { in_avx2(x) },
+        _ => sin_cos(x),
     }
-    sin_cos(x)
 }
 
 /// [`sin_cos_8`] in one AVX-512 register.
@@ -60,16 +58,14 @@ mod tests {
     /// signed zeros and NaN.
     #[test]
     fn each_lane_is_the_scalar_sin_cos_bit_for_bit() {
-        let mut paths: Vec<(&str, Path)> = vec![("chosen", sin_cos_8), ("portable", sin_cos)];
+        let mut paths: Vec<(&str, Path)> = vec![("portable", |x| sin_cos_8(Isa::Portable, x))];
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the processor has AVX-512F.
-                paths.push(("avx512", |x| unsafe { in_avx512(x) }));
+                paths.push(("avx512", |x| sin_cos_8(Isa::Avx512, x)));
             }
             if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2.
-                paths.push(("avx2", |x| unsafe { in_avx2(x) }));
+                paths.push(("avx2", |x| sin_cos_8(Isa::Avx2, x)));
             }
         }
         let arguments = [0.3, -2.0, 1e7, 4.0, -0.0, 1.0, 1e-300, f64::NAN, 3.0, -1e300, core::f64::consts::FRAC_PI_2, -7.5, 0.0, 2.5, -3.2, 100.0];

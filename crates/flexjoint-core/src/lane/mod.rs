@@ -18,13 +18,15 @@
 //! time.
 
 pub mod angles;
+mod isa;
 pub mod pair;
 pub mod sine;
 pub mod tanh;
 #[cfg(target_arch = "x86_64")]
 pub mod x86;
 
-pub use angles::sin_cos_8;
+pub(crate) use angles::sin_cos_8;
+pub(crate) use isa::Isa;
 pub use pair::Pair;
 pub use sine::{cos, sin, sin_cos};
 pub use tanh::tanh;
