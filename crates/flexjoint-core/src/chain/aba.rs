@@ -10,13 +10,57 @@ use super::articulated::Reduced;
 use super::blocks::{dot, Spatial};
 use super::fold::{Frame, JointFrame, SignedFrame};
 use super::{Chain, Joints, MAX_JOINTS};
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+use crate::lane::Isa;
 use crate::lane::{sin_cos_8, Lane, Wide};
 
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
 /// accelerations; inward, each link's articulated inertia and bias force (the link with
 /// everything beyond it, as it feels through its joint); outward again, the accelerations.
+///
+/// The algorithm is scalar, but it is compiled once more for each vector instruction set the
+/// processor may have ([`Isa`]), and the chain's is taken: the same operations in the same
+/// order, so the same bits, in AVX's three-operand encodings (fewer register copies) and, with
+/// AVX-512, with 32 registers instead of 16 (docs/performance.md, "The ABA compiled for the
+/// processor").
 #[inline]
 pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    match chain.isa() {
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        // SAFETY: an `Isa::Avx512` exists only where the processor has AVX-512F.
+        Isa::Avx512 => unsafe { aba_avx512(chain, q, dq, tau) },
+        #[cfg(all(target_arch = "x86_64", feature = "std"))]
+        // SAFETY: an `Isa::Avx2` exists only where the processor has AVX2.
+        Isa::Avx2 => unsafe { aba_avx2(chain, q, dq, tau) },
+        _ => aba_portable(chain, q, dq, tau),
+    }
+}
+
+/// [`aba`] for the processor's AVX-512F.
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[target_feature(enable = "avx512f")]
+#[inline(never)]
+unsafe fn aba_avx512(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    by_frames(chain, q, dq, tau)
+}
+
+/// [`aba`] for the processor's AVX2.
+#[cfg(all(target_arch = "x86_64", feature = "std"))]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+unsafe fn aba_avx2(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    by_frames(chain, q, dq, tau)
+}
+
+/// [`aba`] in the instructions of the default target.
+#[inline(never)]
+fn aba_portable(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    by_frames(chain, q, dq, tau)
+}
+
+/// [`aba_in`] with the chain's kind of frame.
+#[inline(always)]
+fn by_frames(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     if chain.signed() {
         aba_in::<SignedFrame>(chain, q, dq, tau)
     } else {
@@ -26,10 +70,10 @@ pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
 
 /// [`aba`] with the joints' placements as `F`: [`SignedFrame`] where every O_i is a signed
 /// permutation, [`Frame`] otherwise (the same algorithm; products spared where O_i is one).
-/// Never inlined: the loop evaluates it at four RK4 stages, and four inlined copies made one
-/// function that took the compiler many minutes, for a call that costs nothing beside the
-/// algorithm.
-#[inline(never)]
+/// Inlined only into the three functions above, one per instruction set: the loop evaluates
+/// the ABA at four RK4 stages, and four copies inlined there made one function that took the
+/// compiler many minutes, for a call that costs nothing beside the algorithm.
+#[inline(always)]
 fn aba_in<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
     let mut room = [const { MaybeUninit::<Link<F>>::uninit() }; MAX_JOINTS];
@@ -134,4 +178,69 @@ fn outward<'c, 'r, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], r
     // SAFETY: the loop above wrote the first n entries (n <= MAX_JOINTS), and a
     // `MaybeUninit<Link<F>>` has the layout of a `Link<F>`.
     unsafe { core::slice::from_raw_parts(room.as_ptr().cast::<Link<F>>(), n) }
+}
+
+#[cfg(all(test, feature = "std"))]
+mod tests {
+    use super::*;
+    use crate::chain::JointSpec;
+
+    /// One way to q''.
+    type Path = fn(&Chain, &[f64], &[f64], &[f64]) -> Joints;
+
+    /// A joint of a seven-joint arm, from `k`: every field different from joint to joint. With
+    /// `right_angled`, its frame is turned by multiples of 90 degrees and its axis is a signed
+    /// coordinate axis (the signed path); otherwise by any angles, about any axis.
+    fn joint(k: usize, right_angled: bool) -> JointSpec {
+        let x = |j: usize| ((k * 7 + j) as f64 * 0.37).sin();
+        let (origin_rpy, axis) = if right_angled {
+            let quarter = |j: usize| core::f64::consts::FRAC_PI_2 * ((k + j) % 4) as f64;
+            let mut axis = [0.0; 3];
+            axis[k % 3] = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+            ([quarter(0), quarter(1), 0.0], axis)
+        } else {
+            ([x(0) * 3.0, x(1) * 3.0, x(2) * 3.0], [x(3), x(4), 0.5 + x(5)])
+        };
+        JointSpec {
+            origin_xyz: [0.3 * x(6), 0.3 * x(7), 0.4],
+            origin_rpy,
+            axis,
+            mass: 2.0 + x(8),
+            com: [0.1 * x(9), 0.1 * x(10), 0.1],
+            inertia: [0.3, 0.4, 0.5, 0.02 * x(11), 0.02 * x(12), 0.02 * x(13)],
+        }
+    }
+
+    /// Each instruction set's path gives the portable path's q'', bit for bit: the same
+    /// operations in the same order, on the signed and the general frames, for every n.
+    #[test]
+    fn every_instruction_sets_path_gives_the_portable_bits() {
+        let mut paths: Vec<(&str, Path)> = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the processor has AVX-512F (checked just above).
+                paths.push(("avx512", |c, q, dq, tau| unsafe { aba_avx512(c, q, dq, tau) }));
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked just above).
+                paths.push(("avx2", |c, q, dq, tau| unsafe { aba_avx2(c, q, dq, tau) }));
+            }
+        }
+        for right_angled in [true, false] {
+            for n in 1..=MAX_JOINTS {
+                let joints: Vec<JointSpec> = (0..n).map(|k| joint(k, right_angled)).collect();
+                let chain = Chain::new(&joints, [0.0, 0.0, -9.81]).expect("a valid chain");
+                assert_eq!(chain.signed(), right_angled, "n = {n}");
+                let state = |j: usize| -> Joints { core::array::from_fn(|i| ((i * 3 + j) as f64 * 1.3).sin() * 2.0) };
+                let (q, dq, tau) = (state(0), state(1), state(2));
+                let ours = aba_portable(&chain, &q, &dq, &tau);
+                assert!(ours[..n].iter().all(|x| x.is_finite()));
+                for (name, path) in &paths {
+                    let theirs = path(&chain, &q, &dq, &tau);
+                    assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "{name}, n = {n}, signed {right_angled}");
+                }
+            }
+        }
+    }
 }
