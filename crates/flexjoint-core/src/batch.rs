@@ -24,7 +24,7 @@ use crate::control::{ControllerModel, ControllerShape};
 use crate::disturbance::{SharedSines, SinesShape};
 use crate::error::ConfigError;
 use crate::friction::{Friction, MotorFriction, NoFriction};
-use crate::lane::{Isa, Lane, Wide};
+use crate::lane::{isa_dispatch, Isa, Lane, Wide};
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, States};
 use crate::sensor::{Ideal, Sense, Sensor};
@@ -95,16 +95,17 @@ pub fn validate(source: &(impl RunSource + ?Sized)) -> Result<(), BatchError> {
 /// Call [`validate`] first: a run whose spec fails to build here is left not completed.
 pub fn run_batch(source: &(impl RunSource + ?Sized), rows: &mut [RunRow], control: &Control) {
     assert_eq!(rows.len(), source.len(), "one row per run");
+    let isa = Isa::detect();
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
         rows.par_chunks_mut(LANES)
             .enumerate()
-            .for_each(|(block, chunk)| run_block(source, block * LANES, chunk, control));
+            .for_each(|(block, chunk)| run_block(source, block * LANES, chunk, control, isa));
     }
     #[cfg(not(feature = "parallel"))]
     for (block, chunk) in rows.chunks_mut(LANES).enumerate() {
-        run_block(source, block * LANES, chunk, control);
+        run_block(source, block * LANES, chunk, control, isa);
     }
 }
 
@@ -125,30 +126,23 @@ pub fn run_batch_threads(
 /// The most runs one kernel steps side by side (sixteen, in two AVX-512 registers).
 pub const MAX_WIDTH: usize = 16;
 
-/// The batch's kernel for each instruction set: a pair of registers (AVX-512F, AVX2) or four
+/// Runs side by side in one kernel of `isa`: a pair of registers (AVX-512F, AVX2) or four
 /// plain lanes.
-impl Isa {
-    /// Runs side by side in one kernel.
-    fn width(self) -> usize {
-        match self {
-            Isa::Avx512 => 16,
-            Isa::Avx2 => 8,
-            Isa::Portable => 4,
-        }
+fn width(isa: Isa) -> usize {
+    match isa {
+        Isa::Avx512 => 16,
+        Isa::Avx2 => 8,
+        Isa::Portable => 4,
     }
+}
 
-    /// [`run_lanes`] on this instruction set's lanes.
-    fn run_lanes(self, runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
-        match self {
-            #[cfg(all(target_arch = "x86_64", feature = "std"))]
-            // SAFETY: `detect` found AVX-512F on this processor.
-            Isa::Avx512 => unsafe { run_lanes_avx512(runs, control) },
-            #[cfg(all(target_arch = "x86_64", feature = "std"))]
-            // SAFETY: `detect` found AVX2 on this processor.
-            Isa::Avx2 => unsafe { run_lanes_avx2(runs, control) },
-            _ => run_lanes::<Wide<4>>(runs, control),
-        }
-    }
+isa_dispatch! {
+    /// [`run_lanes`] on the lanes of `isa`, as many as [`width`] gives.
+    fn run_lanes_on(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>;
+    compiled;
+    avx512 => run_lanes::<crate::lane::Pair<crate::lane::x86::F64x8>>(runs, control);
+    avx2 => run_lanes::<crate::lane::Pair<crate::lane::x86::F64x4>>(runs, control);
+    portable => run_lanes::<Wide<4>>(runs, control);
 }
 
 /// What must agree for runs to step side by side (their parameters may differ): the blocks of
@@ -191,7 +185,7 @@ impl Built {
     }
 }
 
-fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRow], control: &Control) {
+fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRow], control: &Control, isa: Isa) {
     if control.cancel.load(Ordering::Relaxed) {
         return;
     }
@@ -221,11 +215,10 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
             None => groups.push((composition, alloc::vec![i])),
         }
     }
-    let isa = Isa::detect();
     for (_, members) in &groups {
-        for chunk in members.chunks(isa.width()) {
+        for chunk in members.chunks(width(isa)) {
             let lanes: Vec<&Built> = chunk.iter().map(|&i| &built[i]).collect();
-            let Some(results) = isa.run_lanes(&lanes, control) else { return };
+            let Some(results) = run_lanes_on(isa, &lanes, control) else { return };
             for (run, result) in lanes.iter().zip(results) {
                 rows[run.row] = result;
             }
@@ -233,19 +226,6 @@ fn run_block(source: &(impl RunSource + ?Sized), first: usize, rows: &mut [RunRo
         }
     }
 }
-
-/// The kernel compiled with the vector instructions `$features` enable, on lanes `$lane`.
-macro_rules! run_lanes_with {
-    ($name:ident, $features:literal, $lane:ty) => {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        #[target_feature(enable = $features)]
-        unsafe fn $name(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>> {
-            run_lanes::<$lane>(runs, control)
-        }
-    };
-}
-run_lanes_with!(run_lanes_avx512, "avx512f", crate::lane::Pair<crate::lane::x86::F64x8>);
-run_lanes_with!(run_lanes_avx2, "avx2", crate::lane::Pair<crate::lane::x86::F64x4>);
 
 /// Runs up to `L::WIDTH` runs of one composition side by side; the lanes beyond them repeat
 /// the first run and are not live. None if the batch was cancelled.

@@ -10,74 +10,52 @@ use super::articulated::Reduced;
 use super::blocks::{dot, Spatial};
 use super::fold::{Frame, JointFrame, SignedFrame};
 use super::{Chain, Joints, MAX_JOINTS};
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-use crate::lane::Isa;
-use crate::lane::{sin_cos_8, Lane, Wide};
+use crate::lane::{isa_dispatch, sin_cos_8, Isa, Lane, Wide};
 
 /// q'' for joint torques `tau` at `(q, dq)` (T-eq. 67): outward, velocities and velocity-product
 /// accelerations; inward, each link's articulated inertia and bias force (the link with
 /// everything beyond it, as it feels through its joint); outward again, the accelerations.
-///
-/// The algorithm is scalar, but it is compiled once more for each vector instruction set the
-/// processor may have ([`Isa`]), and the chain's is taken: the same operations in the same
-/// order, so the same bits, in AVX's three-operand encodings (fewer register copies) and, with
-/// AVX-512, with 32 registers instead of 16 (docs/performance.md, "The ABA compiled for the
-/// processor").
 #[inline]
 pub fn aba(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    match chain.isa() {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        // SAFETY: an `Isa::Avx512` exists only where the processor has AVX-512F.
-        Isa::Avx512 => unsafe { aba_avx512(chain, q, dq, tau) },
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        // SAFETY: an `Isa::Avx2` exists only where the processor has AVX2.
-        Isa::Avx2 => unsafe { aba_avx2(chain, q, dq, tau) },
-        _ => aba_portable(chain, q, dq, tau),
-    }
+    aba_on(chain.isa(), chain, q, dq, tau)
 }
 
-/// [`aba`] for the processor's AVX-512F.
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx512f")]
-#[inline(never)]
-unsafe fn aba_avx512(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    by_frames(chain, q, dq, tau)
+isa_dispatch! {
+    /// [`aba`] in the instructions of `isa`. The algorithm is scalar, but it is compiled once
+    /// for each vector instruction set the processor may have, and the chain's is taken: the
+    /// same operations in the same order, so the same bits, in AVX's three-operand encodings
+    /// (fewer register copies) and, with AVX-512, with 32 registers instead of 16
+    /// (docs/performance.md, "The ABA compiled for the processor").
+    #[inline]
+    fn aba_on(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints;
+    // Not inlined: the loop evaluates the ABA at four RK4 stages, and four copies inlined
+    // there made one function that took the compiler many minutes, for a call that costs
+    // nothing beside the algorithm.
+    compiled #[inline(never)];
+    // Each compilation takes its sines in its own instructions.
+    avx512 => by_frames(Isa::Avx512, chain, q, dq, tau);
+    avx2 => by_frames(Isa::Avx2, chain, q, dq, tau);
+    portable => by_frames(Isa::Portable, chain, q, dq, tau);
 }
 
-/// [`aba`] for the processor's AVX2.
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-unsafe fn aba_avx2(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    by_frames(chain, q, dq, tau)
-}
-
-/// [`aba`] in the instructions of the default target.
-#[inline(never)]
-fn aba_portable(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    by_frames(chain, q, dq, tau)
-}
-
-/// [`aba_in`] with the chain's kind of frame.
-#[inline(always)]
-fn by_frames(chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
-    if chain.signed() {
-        aba_in::<SignedFrame>(chain, q, dq, tau)
-    } else {
-        aba_in::<Frame>(chain, q, dq, tau)
-    }
-}
-
-/// [`aba`] with the joints' placements as `F`: [`SignedFrame`] where every O_i is a signed
+/// [`aba_in`] with the chain's kind of frame: [`SignedFrame`] where every O_i is a signed
 /// permutation, [`Frame`] otherwise (the same algorithm; products spared where O_i is one).
-/// Inlined only into the three functions above, one per instruction set: the loop evaluates
-/// the ABA at four RK4 stages, and four copies inlined there made one function that took the
-/// compiler many minutes, for a call that costs nothing beside the algorithm.
 #[inline(always)]
-fn aba_in<'c, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+fn by_frames(isa: Isa, chain: &Chain, q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
+    match chain.signed_origins() {
+        Some(origins) => aba_in::<SignedFrame>(isa, chain, origins, q, dq, tau),
+        None => aba_in::<Frame>(isa, chain, &[(); MAX_JOINTS], q, dq, tau),
+    }
+}
+
+/// [`aba`] with the joints' placements as `F`, each made of its folded joint and its entry of
+/// `origins`, and the sines in `isa`'s instructions. Inlined only into [`aba_on`]'s three
+/// compilations, one per instruction set.
+#[inline(always)]
+fn aba_in<'c, F: JointFrame<'c>>(isa: Isa, chain: &'c Chain, origins: &'c [F::Origin; MAX_JOINTS], q: &[f64], dq: &[f64], tau: &[f64]) -> Joints {
     let n = chain.n();
     let mut room = [const { MaybeUninit::<Link<F>>::uninit() }; MAX_JOINTS];
-    let links = outward(chain, q, dq, &mut room);
+    let links = outward(isa, chain, origins, q, dq, &mut room);
     let mut pivots = [Pivot::ZERO; MAX_JOINTS];
     inward(chain, tau, links, &mut pivots[..n]);
     accelerations(chain, links, &pivots[..n])
@@ -164,13 +142,20 @@ fn scale(s: Spatial, k: f64) -> Spatial {
 /// evaluation; an array built by value (`array::from_fn`) was one copy of all of it
 /// (docs/performance.md).
 #[inline(always)]
-fn outward<'c, 'r, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], room: &'r mut [MaybeUninit<Link<F>>; MAX_JOINTS]) -> &'r [Link<F>] {
+fn outward<'c, 'r, F: JointFrame<'c>>(
+    isa: Isa,
+    chain: &'c Chain,
+    origins: &'c [F::Origin; MAX_JOINTS],
+    q: &[f64],
+    dq: &[f64],
+    room: &'r mut [MaybeUninit<Link<F>>; MAX_JOINTS],
+) -> &'r [Link<F>] {
     let n = chain.n();
     let angles = Wide(core::array::from_fn(|i| if i < n { q[i] } else { 0.0 }));
-    let (sin, cos) = sin_cos_8(chain.isa(), angles);
+    let (sin, cos) = sin_cos_8(isa, angles);
     let mut v = Spatial::ZERO;
-    for (i, (link, folded)) in room.iter_mut().zip(chain.folded()).enumerate().take(n) {
-        let x = F::at(folded, sin.lane(i), cos.lane(i));
+    for (i, ((link, folded), origin)) in room.iter_mut().zip(chain.folded()).zip(origins).enumerate().take(n) {
+        let x = F::at(folded, origin, sin.lane(i), cos.lane(i));
         v = x.motion_to_child(v);
         v.angular[2] += dq[i];
         link.write(Link { x, c: v.cross_z(dq[i]), bias: v.cross_force(folded.body.times(v)) });
@@ -184,9 +169,6 @@ fn outward<'c, 'r, F: JointFrame<'c>>(chain: &'c Chain, q: &[f64], dq: &[f64], r
 mod tests {
     use super::*;
     use crate::chain::JointSpec;
-
-    /// One way to q''.
-    type Path = fn(&Chain, &[f64], &[f64], &[f64]) -> Joints;
 
     /// A joint of a seven-joint arm, from `k`: every field different from joint to joint. With
     /// `right_angled`, its frame is turned by multiples of 90 degrees and its axis is a signed
@@ -215,16 +197,15 @@ mod tests {
     /// operations in the same order, on the signed and the general frames, for every n.
     #[test]
     fn every_instruction_sets_path_gives_the_portable_bits() {
-        let mut paths: Vec<(&str, Path)> = Vec::new();
+        // An `Isa` only after the check that lets it exist.
+        let mut paths: Vec<Isa> = Vec::new();
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the processor has AVX-512F (checked just above).
-                paths.push(("avx512", |c, q, dq, tau| unsafe { aba_avx512(c, q, dq, tau) }));
+                paths.push(Isa::Avx512);
             }
             if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2 (checked just above).
-                paths.push(("avx2", |c, q, dq, tau| unsafe { aba_avx2(c, q, dq, tau) }));
+                paths.push(Isa::Avx2);
             }
         }
         for right_angled in [true, false] {
@@ -234,11 +215,11 @@ mod tests {
                 assert_eq!(chain.signed(), right_angled, "n = {n}");
                 let state = |j: usize| -> Joints { core::array::from_fn(|i| ((i * 3 + j) as f64 * 1.3).sin() * 2.0) };
                 let (q, dq, tau) = (state(0), state(1), state(2));
-                let ours = aba_portable(&chain, &q, &dq, &tau);
+                let ours = aba_on(Isa::Portable, &chain, &q, &dq, &tau);
                 assert!(ours[..n].iter().all(|x| x.is_finite()));
-                for (name, path) in &paths {
-                    let theirs = path(&chain, &q, &dq, &tau);
-                    assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "{name}, n = {n}, signed {right_angled}");
+                for &isa in &paths {
+                    let theirs = aba_on(isa, &chain, &q, &dq, &tau);
+                    assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "{isa:?}, n = {n}, signed {right_angled}");
                 }
             }
         }

@@ -20,8 +20,6 @@ use super::Joint;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Folded {
     pub origin: M3,
-    /// O_i as a signed permutation, where it is one ([`Signed::of`]).
-    pub signed: Option<Signed>,
     pub translation: V3,
     pub body: Body,
     /// `body` as the blocks the inward pass starts from.
@@ -63,7 +61,6 @@ impl Folded {
         let origin = sandwich(previous, &origin_rotation, frame);
         Folded {
             origin,
-            signed: Signed::of(&origin),
             translation: mul_t(previous, [o.translation.x, o.translation.y, o.translation.z]),
             body,
             blocks: body.blocks(),
@@ -98,6 +95,9 @@ pub struct Signed {
 const SIGNED_TOLERANCE: f64 = 1e-12;
 
 impl Signed {
+    /// The identity, O = 1.
+    pub const IDENTITY: Signed = Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] };
+
     /// `o` as a signed permutation, if every entry is within [`SIGNED_TOLERANCE`] of 0 or +-1
     /// (one +-1 per row and column). The entries are then taken as exact: the chain's dynamics
     /// move by the rounding of O (a few 1e-17), and its q'' in its last bits.
@@ -157,8 +157,11 @@ pub fn turn_z_t(sin: f64, cos: f64, x: V3) -> V3 {
 /// frame and back (T-eq. 60): [`Frame`], R = O Rz(q) as one 3x3, for any chain, or
 /// [`SignedFrame`], Rz(q) then O, for chains whose every O is a signed permutation.
 pub trait JointFrame<'c>: Copy {
+    /// What the frame needs of O_i besides the [`Folded`] joint: nothing for [`Frame`], which
+    /// multiplies by `folded.origin`; the signed permutation for [`SignedFrame`].
+    type Origin: 'c;
     /// The placement of `folded` at (sin q, cos q).
-    fn at(folded: &'c Folded, sin: f64, cos: f64) -> Self;
+    fn at(folded: &'c Folded, origin: &'c Self::Origin, sin: f64, cos: f64) -> Self;
     /// A motion of the parent's frame in the child's: (R^T w, R^T (v + w x p)).
     fn motion_to_child(&self, m: Spatial) -> Spatial;
     /// A force of the child's frame in the parent's: (R n + p x R f, R f).
@@ -175,8 +178,10 @@ pub struct Frame {
 }
 
 impl JointFrame<'_> for Frame {
+    type Origin = ();
+
     #[inline(always)]
-    fn at(folded: &Folded, sin: f64, cos: f64) -> Frame {
+    fn at(folded: &Folded, _: &(), sin: f64, cos: f64) -> Frame {
         folded.frame(sin, cos)
     }
 
@@ -211,11 +216,10 @@ pub struct SignedFrame<'c> {
 }
 
 impl<'c> JointFrame<'c> for SignedFrame<'c> {
-    /// Only for a joint whose O is a signed permutation: [`super::aba`] takes this path only for
-    /// a chain whose every joint's is ([`super::Chain::signed`]).
+    type Origin = Signed;
+
     #[inline(always)]
-    fn at(folded: &'c Folded, sin: f64, cos: f64) -> SignedFrame<'c> {
-        let origin = folded.signed.as_ref().expect("the signed path for a joint whose O is no signed permutation");
+    fn at(folded: &'c Folded, origin: &'c Signed, sin: f64, cos: f64) -> SignedFrame<'c> {
         SignedFrame { sin, cos, origin, translation: folded.translation }
     }
 
@@ -247,6 +251,8 @@ mod tests {
         let (c, s) = (core::f64::consts::FRAC_PI_2.cos(), core::f64::consts::FRAC_PI_2.sin());
         assert!(c != 0.0); // rounding: 6e-17
         let about_x = [[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]];
+        let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert_eq!(Signed::of(&identity), Some(Signed::IDENTITY));
         let signed = Signed::of(&about_x).expect("a turn of 90 degrees about x");
         assert_eq!((signed.index, signed.sign), ([0, 2, 1], [1.0, -1.0, 1.0]));
         let x = [0.3, -0.7, 1.9];

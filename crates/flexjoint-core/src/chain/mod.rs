@@ -41,7 +41,7 @@ use nalgebra::{Matrix3, Vector3, Vector6};
 use crate::error::ConfigError;
 use crate::lane::Isa;
 use crate::math::{cos, sin};
-use fold::{axis_frame, Folded};
+use fold::{axis_frame, Folded, Signed};
 use spatial::{body_inertia, skew, Placement};
 
 /// Most joints a chain has: the loop keeps a chain's joints side by side in a fixed array.
@@ -120,9 +120,11 @@ pub struct Chain {
     /// The joints in their folded frames (T-eq. 77), for the articulated-body algorithm.
     folded: [Folded; MAX_JOINTS],
     n: usize,
-    /// Every joint's O_i is a signed permutation ([`Chain::signed`]).
-    signed: bool,
-    /// The processor's vector instructions, found once: the ABA computes its sines in them.
+    /// The joints' O_i as signed permutations, where every one of them is one ([`Chain::signed`]);
+    /// past `n`, the identity.
+    signed_origins: Option<[Signed; MAX_JOINTS]>,
+    /// The processor's vector instructions, found once: the ABA is compiled for them and
+    /// computes its sines in them.
     isa: Isa,
     /// Gravity in the base frame [m/s^2].
     pub gravity: Vector3<f64>,
@@ -206,8 +208,8 @@ impl Chain {
             prepared[i] = spec.prepared().map_err(|e| at(i, e))?;
         }
         let folded = folded(&prepared);
-        let signed = folded[..joints.len()].iter().all(|f| f.signed.is_some());
-        Ok(Chain { joints: prepared, folded, n: joints.len(), signed, isa: Isa::detect(), gravity })
+        let signed_origins = signed_permutations(&folded[..joints.len()]);
+        Ok(Chain { joints: prepared, folded, n: joints.len(), signed_origins, isa: Isa::detect(), gravity })
     }
 
     /// Number of joints.
@@ -223,10 +225,16 @@ impl Chain {
     /// Whether every joint's fixed rotation O_i is a signed permutation (T-eq. 77,
     /// [`fold::Signed`]): then the ABA applies it by picking and negating entries.
     pub fn signed(&self) -> bool {
-        self.signed
+        self.signed_origins.is_some()
     }
 
-    /// The vector instructions the ABA's sines run in ([`crate::lane::sin_cos_8`]).
+    /// The joints' O_i as signed permutations, if every one is one ([`Chain::signed`]): the
+    /// ABA's [`fold::SignedFrame`]s refer to them.
+    pub(crate) fn signed_origins(&self) -> Option<&[Signed; MAX_JOINTS]> {
+        self.signed_origins.as_ref()
+    }
+
+    /// The vector instructions the ABA runs in, its sines too ([`crate::lane::sin_cos_8`]).
     pub(crate) fn isa(&self) -> Isa {
         self.isa
     }
@@ -265,6 +273,16 @@ fn folded(joints: &[Joint; MAX_JOINTS]) -> [Folded; MAX_JOINTS] {
     let frames: [_; MAX_JOINTS] = core::array::from_fn(|i| axis_frame(&joints[i].axis));
     let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     core::array::from_fn(|i| Folded::new(&joints[i], &frames[i], if i > 0 { &frames[i - 1] } else { &identity }))
+}
+
+/// Each joint's O_i as a signed permutation ([`Signed::of`]), if every one is one; the identity
+/// past the joints.
+fn signed_permutations(folded: &[Folded]) -> Option<[Signed; MAX_JOINTS]> {
+    let mut origins = [Signed::IDENTITY; MAX_JOINTS];
+    for (origin, joint) in origins.iter_mut().zip(folded) {
+        *origin = Signed::of(&joint.origin)?;
+    }
+    Some(origins)
 }
 
 /// The values of a chain's joints in a fixed array (joints past `n` are zero).

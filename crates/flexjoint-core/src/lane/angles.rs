@@ -1,41 +1,25 @@
 //! The sines and cosines of up to eight angles at once (a chain's joints, T-eq. 77), in the
 //! widest vector registers the processor has: one AVX-512 register, two AVX ones, or the
-//! portable [`Wide`], chosen at run time ([`Isa`]). Every lane of each is the scalar [`sin_cos`]
-//! (the module docs of [`super`]), so the choice changes the time, never the bits.
+//! portable [`Wide`], chosen at run time ([`Isa`](super::Isa)). Every lane of each is the scalar
+//! [`sin_cos`] (the module docs of [`super`]), so the choice changes the time, never the bits.
 //!
 //! Why not leave it to [`Wide`]: at the default x86-64 target a `Wide<8>` is eight scalar
 //! evaluations, and in the articulated-body algorithm they were about a sixth of its time
 //! (docs/performance.md).
 
-use super::{sin_cos, Isa, Wide};
+use super::{isa_dispatch, sin_cos, Wide};
 
-/// (sin x, cos x) lane by lane, the bits of [`sin_cos`] of each lane alone, in the registers of
-/// `isa` (the processor's, found once by [`Isa::detect`] and kept by the caller).
-#[inline]
-pub(crate) fn sin_cos_8(isa: Isa, x: Wide<8>) -> (Wide<8>, Wide<8>) {
-    match isa {
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        // SAFETY: an `Isa::Avx512` exists only where the processor has AVX-512F.
-        Isa::Avx512 => unsafe { in_avx512(x) },
-        #[cfg(all(target_arch = "x86_64", feature = "std"))]
-        // SAFETY: an `Isa::Avx2` exists only where the processor has AVX2.
-        Isa::Avx2 => unsafe { in_avx2(x) },
-        _ => sin_cos(x),
-    }
-}
-
-/// [`sin_cos_8`] in one AVX-512 register.
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx512f")]
-unsafe fn in_avx512(x: Wide<8>) -> (Wide<8>, Wide<8>) {
-    through::<super::x86::F64x8>(x)
-}
-
-/// [`sin_cos_8`] in two AVX registers.
-#[cfg(all(target_arch = "x86_64", feature = "std"))]
-#[target_feature(enable = "avx2")]
-unsafe fn in_avx2(x: Wide<8>) -> (Wide<8>, Wide<8>) {
-    through::<super::Pair<super::x86::F64x4>>(x)
+isa_dispatch! {
+    /// (sin x, cos x) lane by lane, the bits of [`sin_cos`] of each lane alone, in the registers
+    /// of `isa` (the processor's, found once by [`Isa::detect`](super::Isa::detect) and kept by
+    /// the caller): one AVX-512 register, two AVX ones, or the portable [`Wide`].
+    #[inline]
+    pub(crate) fn sin_cos_8(x: Wide<8>) -> (Wide<8>, Wide<8>);
+    // Inlined where the caller is compiled for the same instructions (the ABA's compilations).
+    compiled #[inline];
+    avx512 => through::<super::x86::F64x8>(x);
+    avx2 => through::<super::Pair<super::x86::F64x4>>(x);
+    portable => sin_cos(x);
 }
 
 /// [`sin_cos`] of the eight lanes of `x` as lanes of `L` (eight wide).
@@ -49,6 +33,7 @@ fn through<L: super::Lane>(x: Wide<8>) -> (Wide<8>, Wide<8>) {
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
+    use crate::lane::Isa;
 
     /// One way to the eight sines and cosines.
     type Path = fn(Wide<8>) -> (Wide<8>, Wide<8>);

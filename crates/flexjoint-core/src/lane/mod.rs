@@ -26,7 +26,7 @@ pub mod tanh;
 pub mod x86;
 
 pub(crate) use angles::sin_cos_8;
-pub(crate) use isa::Isa;
+pub(crate) use isa::{isa_dispatch, Isa};
 pub use pair::Pair;
 pub use sine::{cos, sin, sin_cos};
 pub use tanh::tanh;

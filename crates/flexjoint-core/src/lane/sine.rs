@@ -23,7 +23,9 @@ use super::Lane;
 
 /// 1.5 * 2^52: adding and subtracting it rounds |v| < 2^51 to the nearest integer (ties to even).
 const TOINT: f64 = 1.5 / f64::EPSILON;
-/// 2/pi (0x3FE45F30_6DC9C883).
+/// 2/pi (0x3FE45F30_6DC9C883): e_rem_pio2.c's literal, kept as published (the bits of
+/// `FRAC_2_PI`, asserted below).
+#[allow(clippy::approx_constant)]
 const INVPIO2: f64 = 6.36619772367581382433e-01;
 /// pi/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_3T: three parts of 33 bits (so n * part is exact for
 /// |n| <= 2^20) and the rest (e_rem_pio2.c: pio2_1, pio2_2, pio2_3, pio2_3t).
@@ -228,6 +230,7 @@ mod tests {
             assert_eq!(value.to_bits(), bits, "{value:e}");
         }
         assert_eq!(TINY, 2f64.powi(-26));
+        assert_eq!(INVPIO2.to_bits(), core::f64::consts::FRAC_2_PI.to_bits());
     }
 
     #[test]

@@ -33,6 +33,7 @@ const TINY: f64 = 3.725290298461914e-9; // 2^-28
 /// the Remez coefficients of R(r) = r - r^2 (P1 + ... + P5 r^8) (error < 2^-59).
 const LN2_HI: f64 = 6.93147180369123816490e-01; // 0x3FE62E42_FEE00000
 const LN2_LO: f64 = 1.90821492927058770002e-10; // 0x3DEA39EF_35793C76
+#[allow(clippy::approx_constant)] // e_exp.c's literal, as published (the bits of LOG2_E, asserted below)
 const INVLN2: f64 = 1.44269504088896338700e+00; // 0x3FF71547_652B82FE
 const E1: f64 = 1.66666666666666019037e-01; // 0x3FC55555_5555553E
 const E2: f64 = -2.77777777770155933842e-03; // 0xBF66C16C_16BEBD93
@@ -151,6 +152,7 @@ mod tests {
             assert_eq!(value.to_bits(), bits, "{value:e}");
         }
         assert_eq!(TINY, 2f64.powi(-28));
+        assert_eq!(INVLN2.to_bits(), core::f64::consts::LOG2_E.to_bits());
         for k in 0..64 {
             assert_eq!(pow2(k as f64), 2f64.powi(k), "2^{k}");
         }
