@@ -65,10 +65,12 @@ test-types:
 	$(PY) -m mypy.stubtest flexjoint._core
 
 # The package as a user gets it: the wheel, installed into a fresh virtual environment without
-# extras, checked from a folder outside the checkout (tests/check_wheel.py).
+# extras, checked from a folder outside the checkout (tests/check_wheel.py). Built for the
+# interpreter `setup` built for (the wheel is abi3, for any CPython >= 3.11): pyo3's build
+# depends on which interpreter, so with the same one cargo reuses setup's build.
 test-wheel: setup
 	rm -rf $(WHEELS) $(WHEEL_VENV)
-	$(VENV)/bin/maturin build --release -q -o $(WHEELS)
+	$(VENV)/bin/maturin build --release -q -i $(PY) -o $(WHEELS)
 	$(PYTHON) -m venv $(WHEEL_VENV)
 	$(WHEEL_VENV)/bin/python -m pip install -q $(WHEELS)/flexjoint-*.whl
 	$(WHEEL_VENV)/bin/python tests/check_wheel.py

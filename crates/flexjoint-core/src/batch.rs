@@ -27,7 +27,7 @@ use crate::friction::{Friction, MotorFriction, NoFriction};
 use crate::lane::{isa_dispatch, Isa, Lane, Wide};
 use crate::metrics::{Metrics, MetricsSummary};
 use crate::plant::{PlantParams, States};
-use crate::sensor::{Ideal, Sense, Sensor};
+use crate::sensor::{Sense, Sensor};
 use crate::sim::{advance, Data, Divergence, Model, Recorder, SimConfig};
 pub use crate::run_spec::{RunSource, RunSpec};
 pub use params::{overridden, Overrides, Param};
@@ -247,18 +247,14 @@ fn run_lanes<L: Lane>(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>
     data.live = L::mask_from_fn(|i| i < runs.len());
     let metrics = Metrics::lanes(L::from_fn(|i| lane(i).window_start), first.sim.ts);
     let mut run = Lanes { model: &model, data, metrics, stops: [None; MAX_WIDTH], steps: first.sim.steps, control };
-    let friction = || Friction::<L>::stack(|i| lane(i).friction.as_ref().expect("one composition"));
-    let finished = match (&first.sensor, &first.friction) {
-        (None, None) => run.kernel(&mut Ideal, &NoFriction),
-        (None, Some(_)) => run.kernel(&mut Ideal, &friction()),
-        (Some(_), with_friction) => {
-            let mut sensors = SensorLanes((0..L::WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect());
-            match with_friction {
-                None => run.kernel(&mut sensors, &NoFriction),
-                Some(_) => run.kernel(&mut sensors, &friction()),
-            }
-        }
-    };
+    // One kernel for every sensor and friction: a run without either takes `None`, which
+    // computes what `Ideal` and `NoFriction` compute. A kernel per combination, four per
+    // instruction set, made the crate's build five times as long (docs/performance.md).
+    let friction = first.friction.as_ref().map(|_| Friction::<L>::stack(|i| lane(i).friction.as_ref().expect("one composition")));
+    let mut sensors = first.sensor.as_ref().map(|_| {
+        SensorLanes((0..L::WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect())
+    });
+    let finished = run.kernel(&mut sensors, &friction);
     if !finished {
         return None;
     }

@@ -32,6 +32,26 @@ impl<L: Lane> MotorFriction<L> for NoFriction {
     }
 }
 
+/// Friction that runs decide at run time: `None` is [`NoFriction`], bit for bit. The batch's
+/// kernels take this, so that one compilation serves runs with and without friction.
+impl<L: Lane, F: MotorFriction<L>> MotorFriction<L> for Option<F> {
+    #[inline(always)]
+    fn torque(&self, dth: L) -> L {
+        match self {
+            Some(friction) => friction.torque(dth),
+            None => NoFriction.torque(dth),
+        }
+    }
+
+    #[inline(always)]
+    fn added_to(&self, tau_f: L, dth: L) -> L {
+        match self {
+            Some(friction) => friction.added_to(tau_f, dth),
+            None => NoFriction.added_to(tau_f, dth),
+        }
+    }
+}
+
 /// Viscous plus smoothed Coulomb friction.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Friction<L = f64> {

@@ -28,6 +28,18 @@ impl<L: Lane> Sense<L> for Ideal {
     }
 }
 
+/// A sensor that runs decide at run time: `None` is [`Ideal`]. The batch's kernels take this,
+/// so that one compilation serves runs with and without a sensor model.
+impl<L: Lane, S: Sense<L>> Sense<L> for Option<S> {
+    #[inline(always)]
+    fn measure(&mut self, x: &States<L>) -> States<L> {
+        match self {
+            Some(sensor) => sensor.measure(x),
+            None => Ideal.measure(x),
+        }
+    }
+}
+
 /// Sensor imperfections; all off by default.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorParams {

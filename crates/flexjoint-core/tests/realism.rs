@@ -3,7 +3,7 @@
 mod common;
 
 use flexjoint_core::control::{IsmcParams, Switching};
-use flexjoint_core::friction::{Friction, MotorFriction};
+use flexjoint_core::friction::{Friction, MotorFriction, NoFriction};
 use flexjoint_core::sensor::{Sense, Sensor, SensorParams};
 use flexjoint_core::{Controller, ControllerConfig};
 
@@ -71,6 +71,27 @@ fn friction_is_viscous_plus_smoothed_coulomb() {
     assert_eq!(f.torque(0.0), 0.0);
     assert!((f.torque(10.0) + 0.2 * 10.0 + 3.0).abs() < 1e-9, "far from 0 the Coulomb part is F_c");
     assert_eq!(Friction::new(0.0, 1.0, 0.0).unwrap_err().field, "friction.speed");
+}
+
+#[test]
+fn optional_friction_is_the_friction_or_none_at_all() {
+    let f = Friction::new(0.2, 3.0, 0.05).unwrap();
+    for (tau_f, dth) in [(1.5, 0.1), (-0.0, -2.0), (0.0, 0.0)] {
+        assert_eq!(Some(f).added_to(tau_f, dth).to_bits(), f.added_to(tau_f, dth).to_bits());
+        // None adds nothing, not even 0.0 (which would turn -0.0 into +0.0).
+        assert_eq!(None::<Friction>.added_to(tau_f, dth).to_bits(), NoFriction.added_to(tau_f, dth).to_bits());
+        assert_eq!(None::<Friction>.added_to(tau_f, dth).to_bits(), tau_f.to_bits());
+    }
+}
+
+#[test]
+fn an_absent_sensor_measures_the_state_itself() {
+    let x = [0.1, -0.2, 0.3, -0.0];
+    let mut sensors = (Some(sensor([1e-3; 4], 1 << 10, 2, 7)), sensor([1e-3; 4], 1 << 10, 2, 7));
+    for _ in 0..5 {
+        assert_eq!(sensors.0.measure(&x), sensors.1.measure(&x));
+    }
+    assert_eq!(None::<Sensor>.measure(&x).map(f64::to_bits), x.map(f64::to_bits));
 }
 
 fn config(tau_max: f64) -> ControllerConfig {
