@@ -38,11 +38,13 @@ fn main() {
     }
     if only == "batch" {
         // Profiling aid: the batch engine alone, 2,000 runs (or the third argument) of 10 s at
-        // Ts = 1e-3 s, plant.K varied.
+        // Ts = 1e-3 s, plant.K varied, with an actuator limit if a fourth argument gives it
+        // (`actuator.tau_max`, N m).
         // proposed_both through the scenario schema (its defaults are the paper's), model frozen.
         let mut base = flexjoint_core::schema::ScenarioSpec::default();
         (base.sim.ts, base.t) = (1e-3, 10.0);
         base.disturbances = flexjoint_core::Disturbances::paper_both();
+        base.controller.tau_max = std::env::args().nth(4).map(|a| a.parse().expect("batch's fourth argument: actuator.tau_max in N m"));
         base.freeze_model();
         let runs: usize = std::env::args().nth(3).and_then(|a| a.parse().ok()).unwrap_or(2000);
         let k: Vec<f64> = (0..runs).map(|i| 80.0 + 0.02 * i as f64).collect();

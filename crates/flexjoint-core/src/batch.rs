@@ -126,13 +126,26 @@ pub fn run_batch_threads(
 /// The most runs one kernel steps side by side (sixteen, in two AVX-512 registers).
 pub const MAX_WIDTH: usize = 16;
 
-/// Runs side by side in one kernel of `isa`: a pair of registers (AVX-512F, AVX2) or four
+/// The lanes of each instruction set's kernel: a pair of registers (AVX-512F, AVX2) or four
 /// plain lanes.
+#[cfg(target_arch = "x86_64")]
+type Avx512Lanes = crate::lane::Pair<crate::lane::x86::F64x8>;
+#[cfg(target_arch = "x86_64")]
+type Avx2Lanes = crate::lane::Pair<crate::lane::x86::F64x4>;
+type PortableLanes = Wide<4>;
+
+#[cfg(target_arch = "x86_64")]
+const _: () = assert!(Avx512Lanes::WIDTH <= MAX_WIDTH && Avx2Lanes::WIDTH <= MAX_WIDTH);
+const _: () = assert!(PortableLanes::WIDTH <= MAX_WIDTH);
+
+/// Runs side by side in one kernel of `isa`.
 fn width(isa: Isa) -> usize {
     match isa {
-        Isa::Avx512 => 16,
-        Isa::Avx2 => 8,
-        Isa::Portable => 4,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => Avx512Lanes::WIDTH,
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => Avx2Lanes::WIDTH,
+        _ => PortableLanes::WIDTH,
     }
 }
 
@@ -140,9 +153,9 @@ isa_dispatch! {
     /// [`run_lanes`] on the lanes of `isa`, as many as [`width`] gives.
     fn run_lanes_on(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>;
     compiled;
-    avx512 => run_lanes::<crate::lane::Pair<crate::lane::x86::F64x8>>(runs, control);
-    avx2 => run_lanes::<crate::lane::Pair<crate::lane::x86::F64x4>>(runs, control);
-    portable => run_lanes::<Wide<4>>(runs, control);
+    avx512 => run_lanes::<Avx512Lanes>(runs, control);
+    avx2 => run_lanes::<Avx2Lanes>(runs, control);
+    portable => run_lanes::<PortableLanes>(runs, control);
 }
 
 /// What must agree for runs to step side by side (their parameters may differ): the blocks of

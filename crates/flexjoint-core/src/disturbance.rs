@@ -186,14 +186,22 @@ impl<L: Lane> SharedSines<L> {
         match self.form {
             Form::Quiet => [L::splat(-0.0); 2],
             Form::OneSine => one_sine(&self.carriers[0], t),
-            Form::General => self.general(t),
+            Form::General if L::INLINE_ONLY => self.general(t),
+            Form::General => self.general_apart(t),
         }
     }
 
-    /// T-eq. 19 with loops over the levels and carriers. A call of its own, so that its loops
-    /// stay out of the simulation loop, which is compiled once for all forms and would otherwise
-    /// pay for them in the simpler forms (docs/performance.md, "Measured design decisions").
+    /// [`Self::general`] as a call of its own, so that its loops stay out of the simulation
+    /// loop, which is compiled once for all forms and would otherwise pay for them in the
+    /// simpler forms (docs/performance.md, "Measured design decisions"); not for
+    /// [`Lane::INLINE_ONLY`] lanes.
     #[inline(never)]
+    fn general_apart(&self, t: f64) -> [L; 2] {
+        self.general(t)
+    }
+
+    /// T-eq. 19 with loops over the levels and carriers.
+    #[inline(always)]
     fn general(&self, t: f64) -> [L; 2] {
         let mut out = self.levels_at(L::splat(t));
         for c in &self.carriers[..self.n_carriers] {

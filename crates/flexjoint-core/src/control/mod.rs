@@ -277,7 +277,14 @@ impl<L: Lane> ControllerModel<L> {
                     (out.u_d, out.sigma, self.inertia.step(u0 + out.u_d, tau))
                 }
             },
-            Some(limit) => self.limited(state, &limit, Period { u0, tau, dth, th_c, th_d, dhat, q_r }),
+            Some(limit) => {
+                let p = Period { u0, tau, dth, th_c, th_d, dhat, q_r };
+                if L::INLINE_ONLY {
+                    self.limited(state, &limit, p)
+                } else {
+                    self.limited_apart(state, &limit, p)
+                }
+            }
         };
         ControlOutput { q_d, th_d, tau, u0, u_d, tau_m, sigma, dhat }
     }
@@ -300,6 +307,13 @@ impl<L: Lane> ControllerModel<L> {
         q_r + (th_c_applied - th_c) / (L::splat(1.0) + self.link.kp)
     }
 
+    /// [`Self::limited`] as a call of its own, out of the unlimited step (docs/performance.md,
+    /// "Measured design decisions"); not for [`Lane::INLINE_ONLY`] lanes.
+    #[inline(never)]
+    fn limited_apart(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
+        self.limited(state, limit, p)
+    }
+
     /// The last stages under an actuator limit, with every loop conditioned on the torque the
     /// actuator applies (T-eq. 49): the ISMC's nominal model integrates the applied u0
     /// (T-eq. 44); the DOB, fed the command, is given the motor reference that this torque
@@ -307,7 +321,7 @@ impl<L: Lane> ControllerModel<L> {
     /// (T-eq. 50). None of them integrates what the actuator could not do. Unclipped, and with
     /// q_r caught up with q_d, this is the unlimited step. Lanes that did not clip take the
     /// unclipped values. Returns (u_d, sigma, tau_m).
-    #[inline(never)] // out of the unlimited step (docs/performance.md, "Measured design decisions")
+    #[inline(always)]
     fn limited(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
         let (u_d, sigma) = match &self.ismc {
             Some(ismc) => {
