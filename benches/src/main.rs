@@ -4,7 +4,8 @@
 //! interleaved round by round so that the ratios compare like with like; then one controller
 //! step alone. Prints one JSON object (medians, ns per control period). `flexjoint-bench ROUNDS
 //! sine` times the loop's sine instead (`sine.rs`); `flexjoint-bench ROUNDS chain [SCENARIO]`
-//! a chain's ABA, closed loop and batch (`chain.rs`).
+//! a chain's ABA, closed loop and batch (`chain.rs`); `flexjoint-bench ROUNDS batch [RUNS
+//! [TAU_MAX]]` the batch engine alone.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -51,6 +52,8 @@ fn main() {
         let params = [flexjoint_core::batch::Param::parse("plant.K").unwrap()];
         let columns = [k.as_slice()];
         let source = flexjoint_core::batch::Overrides { base, params: &params, columns: &columns };
+        // A bad argument would leave every run unbuilt, and the timing of nothing.
+        flexjoint_core::batch::validate(&source).unwrap_or_else(|e| panic!("batch run {}: {}", e.run, e.error));
         let mut best_ns = [0.0; 2];
         for threads in [1, 2] {
             let mut best = f64::INFINITY;

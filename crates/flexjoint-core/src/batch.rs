@@ -126,8 +126,8 @@ pub fn run_batch_threads(
 /// The most runs one kernel steps side by side (sixteen, in two AVX-512 registers).
 pub const MAX_WIDTH: usize = 16;
 
-/// The lanes of each instruction set's kernel: a pair of registers (AVX-512F, AVX2) or four
-/// plain lanes.
+// The lanes of each instruction set's kernel: a pair of registers (AVX-512F, AVX2) or four
+// plain lanes.
 #[cfg(target_arch = "x86_64")]
 type Avx512Lanes = crate::lane::Pair<crate::lane::x86::F64x8>;
 #[cfg(target_arch = "x86_64")]
@@ -262,7 +262,7 @@ fn run_lanes<L: Lane>(runs: &[&Built], control: &Control) -> Option<Vec<RunRow>>
     let mut run = Lanes { model: &model, data, metrics, stops: [None; MAX_WIDTH], steps: first.sim.steps, control };
     // One kernel for every sensor and friction: a run without either takes `None`, which
     // computes what `Ideal` and `NoFriction` compute. A kernel per combination, four per
-    // instruction set, made the crate's build five times as long (docs/performance.md).
+    // instruction set, made the crate's LLVM passes five times as long (docs/performance.md).
     let friction = first.friction.as_ref().map(|_| Friction::<L>::stack(|i| lane(i).friction.as_ref().expect("one composition")));
     let mut sensors = first.sensor.as_ref().map(|_| {
         SensorLanes((0..L::WIDTH).map(|i| lane(i).sensor.clone().expect("one composition")).collect())

@@ -186,17 +186,22 @@ impl<L: Lane> SharedSines<L> {
         match self.form {
             Form::Quiet => [L::splat(-0.0); 2],
             Form::OneSine => one_sine(&self.carriers[0], t),
-            Form::General if L::INLINE_ONLY => self.general(t),
-            Form::General => self.general_apart(t),
+            Form::General => {
+                if L::NEEDS_INLINING {
+                    self.general(t)
+                } else {
+                    self.general_out_of_line(t)
+                }
+            }
         }
     }
 
     /// [`Self::general`] as a call of its own, so that its loops stay out of the simulation
     /// loop, which is compiled once for all forms and would otherwise pay for them in the
     /// simpler forms (docs/performance.md, "Measured design decisions"); not for
-    /// [`Lane::INLINE_ONLY`] lanes.
+    /// [`Lane::NEEDS_INLINING`] lanes.
     #[inline(never)]
-    fn general_apart(&self, t: f64) -> [L; 2] {
+    fn general_out_of_line(&self, t: f64) -> [L; 2] {
         self.general(t)
     }
 

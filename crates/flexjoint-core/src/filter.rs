@@ -219,7 +219,9 @@ impl<L: Lane> Discrete<L> {
     }
 
     /// Corrects the last [`Discrete::advance`] for an input that was `du` larger than the one
-    /// given: `x <- x + Bd du`, since the advance is linear in its input.
+    /// given: `x <- x + Bd du`, since the advance is linear in its input. Inlined for the DOB's
+    /// conditioning ([`crate::control::dob::Dob::condition`]).
+    #[inline(always)]
     pub fn correct_input(&self, state: &mut FilterState<L>, du: L) {
         for i in 0..self.n {
             state.x[i] += self.b[i] * du;

@@ -198,7 +198,13 @@ fn every_composition() -> Vec<RunSpec> {
                 c.motor = MotorLaw::Paper { kp_prime: -2e3, kd: -40.0, kf: -1.0 };
             }
             7 => s.friction = Some(Friction { viscous: 0.5, coulomb: 2.0 + 0.1 * i as f64, speed: 0.05 }),
-            8 => s.sensor = SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 1 << 14, delay: 1 + i % 3, seed: i as u64 },
+            8 => {
+                s.sensor = SensorParams { noise_std: [1e-4, 1e-3, 1e-4, 1e-3], counts_per_rev: 1 << 14, delay: 1 + i % 3, seed: i as u64 };
+                if i >= 20 {
+                    // A sensor model and friction together.
+                    s.friction = Some(Friction { viscous: 0.3, coulomb: 1.0 + 0.1 * i as f64, speed: 0.05 });
+                }
+            }
             _ => c.dob.as_mut().unwrap().order = 1 + i % 5,
         }
         specs.push(s);

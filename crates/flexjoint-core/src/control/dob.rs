@@ -133,7 +133,9 @@ impl<L: Lane> Dob<L> {
     /// `clipped`: fed the command, the observer is given the motor reference `th_d_applied`
     /// that the applied torque realised instead of the `th_d` it computed, so that it does not
     /// integrate what the actuator could not do; fed the measured th, it already saw what
-    /// happened and nothing changes.
+    /// happened and nothing changes. Inlined, as the limit's stage that calls it is in the
+    /// batch's kernels (`Lane::NEEDS_INLINING`).
+    #[inline(always)]
     pub fn condition(&self, state: &mut DobState<L>, clipped: L::Mask, th_d: L, th_d_applied: L) {
         if self.input == DobInput::Command {
             let mut corrected = state.q_state;

@@ -279,10 +279,10 @@ impl<L: Lane> ControllerModel<L> {
             },
             Some(limit) => {
                 let p = Period { u0, tau, dth, th_c, th_d, dhat, q_r };
-                if L::INLINE_ONLY {
+                if L::NEEDS_INLINING {
                     self.limited(state, &limit, p)
                 } else {
-                    self.limited_apart(state, &limit, p)
+                    self.limited_out_of_line(state, &limit, p)
                 }
             }
         };
@@ -308,9 +308,9 @@ impl<L: Lane> ControllerModel<L> {
     }
 
     /// [`Self::limited`] as a call of its own, out of the unlimited step (docs/performance.md,
-    /// "Measured design decisions"); not for [`Lane::INLINE_ONLY`] lanes.
+    /// "Measured design decisions"); not for [`Lane::NEEDS_INLINING`] lanes.
     #[inline(never)]
-    fn limited_apart(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
+    fn limited_out_of_line(&self, state: &mut ControllerState<L>, limit: &Saturation<L>, p: Period<L>) -> (L, L, L) {
         self.limited(state, limit, p)
     }
 

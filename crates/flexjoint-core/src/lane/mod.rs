@@ -51,11 +51,11 @@ pub trait Lane:
     type Mask: Copy + core::fmt::Debug + PartialEq + BitAnd<Output = Self::Mask> + BitOr<Output = Self::Mask> + Not<Output = Self::Mask>;
     /// Number of runs side by side.
     const WIDTH: usize;
-    /// Its operations are intrinsics of an instruction set that only the batch's kernels are
-    /// compiled with (`x86`'s types): code on it runs at speed only inlined into a kernel.
-    /// A function of its own (`#[inline(never)]`) is compiled without that set, and calls every
-    /// intrinsic out of line.
-    const INLINE_ONLY: bool = false;
+    /// Its operations are intrinsics of an instruction set that only the functions of
+    /// `isa_dispatch` are compiled with, the batch's kernels among them (`x86`'s types): code
+    /// on it runs at speed only where inlined into one of them. A function of its own
+    /// (`#[inline(never)]`) is compiled without that set, and calls every intrinsic out of line.
+    const NEEDS_INLINING: bool = false;
 
     /// Every lane `value`.
     fn splat(value: f64) -> Self;

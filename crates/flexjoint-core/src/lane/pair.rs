@@ -86,7 +86,7 @@ macro_rules! compare {
 impl<L: Lane> Lane for Pair<L> {
     type Mask = PairMask<L::Mask>;
     const WIDTH: usize = 2 * L::WIDTH;
-    const INLINE_ONLY: bool = L::INLINE_ONLY;
+    const NEEDS_INLINING: bool = L::NEEDS_INLINING;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {

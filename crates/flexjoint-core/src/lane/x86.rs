@@ -144,7 +144,7 @@ impl Lane for F64x8 {
     /// One bit per lane, as AVX-512 compares give them.
     type Mask = u8;
     const WIDTH: usize = 8;
-    const INLINE_ONLY: bool = true;
+    const NEEDS_INLINING: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
@@ -282,7 +282,7 @@ impl core::fmt::Debug for Mask4 {
 impl Lane for F64x4 {
     type Mask = Mask4;
     const WIDTH: usize = 4;
-    const INLINE_ONLY: bool = true;
+    const NEEDS_INLINING: bool = true;
 
     #[inline(always)]
     fn splat(value: f64) -> Self {
