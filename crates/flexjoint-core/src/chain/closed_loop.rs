@@ -27,7 +27,9 @@ pub struct ChainOutcome {
     pub divergence: Option<(usize, Divergence)>,
 }
 
-/// A chain's closed loop, ready to run: its [`Model`] and initial state.
+/// A chain's closed loop, ready to run: its [`Model`] and initial state. Running it takes a
+/// stack frame of about 12 KiB in an optimised build and 1.8 MiB in a debug one (more than a
+/// spawned thread's default 2 MiB leaves: docs/architecture.md, "Debug builds").
 #[derive(Debug, Clone, Copy)]
 pub struct ChainLoop {
     pub model: Model<JointLanes, ChainPlant<JointLanes>>,
