@@ -78,6 +78,8 @@ fn optional_friction_is_the_friction_or_none_at_all() {
     let f = Friction::new(0.2, 3.0, 0.05).unwrap();
     for (tau_f, dth) in [(1.5, 0.1), (-0.0, -2.0), (0.0, 0.0)] {
         assert_eq!(Some(f).added_to(tau_f, dth).to_bits(), f.added_to(tau_f, dth).to_bits());
+        assert_eq!(Some(f).torque(dth).to_bits(), f.torque(dth).to_bits());
+        assert_eq!(None::<Friction>.torque(dth).to_bits(), 0.0f64.to_bits());
         // None adds nothing, not even 0.0 (which would turn -0.0 into +0.0).
         assert_eq!(None::<Friction>.added_to(tau_f, dth).to_bits(), NoFriction.added_to(tau_f, dth).to_bits());
         assert_eq!(None::<Friction>.added_to(tau_f, dth).to_bits(), tau_f.to_bits());
