@@ -177,9 +177,17 @@ mod tests {
         let x = |j: usize| ((k * 7 + j) as f64 * 0.37).sin();
         let (origin_rpy, axis) = if right_angled {
             let quarter = |j: usize| core::f64::consts::FRAC_PI_2 * ((k + j) % 4) as f64;
+            // Joints 2, 5 and 6 turn about signed coordinate axes and are turned about x and y;
+            // the others turn about z and are turned about x, so that their O_i are among
+            // fold::KNOWN where their parents turn about z too.
             let mut axis = [0.0; 3];
-            axis[k % 3] = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
-            ([quarter(0), quarter(1), 0.0], axis)
+            if k % 3 == 2 || k == 6 {
+                axis[k % 3] = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
+                ([quarter(0), quarter(1), 0.0], axis)
+            } else {
+                axis[2] = 1.0;
+                ([quarter(0), 0.0, 0.0], axis)
+            }
         } else {
             ([x(0) * 3.0, x(1) * 3.0, x(2) * 3.0], [x(3), x(4), 0.5 + x(5)])
         };
@@ -221,6 +229,17 @@ mod tests {
                     let theirs = aba_on(isa, &chain, &q, &dq, &tau);
                     assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "{isa:?}, n = {n}, signed {right_angled}");
                 }
+                // The known permutations (fold::Known) give the bits of their data.
+                let mut by_data = chain;
+                if let Some(origins) = by_data.signed_origins.as_mut() {
+                    let kinds: Vec<Option<usize>> = origins[..n].iter().map(|o| o.known).collect();
+                    if n == MAX_JOINTS {
+                        assert!([Some(0), Some(1), Some(2), None].iter().all(|k| kinds.contains(k)), "{kinds:?}");
+                    }
+                    origins.iter_mut().for_each(|o| o.known = None);
+                }
+                let theirs = aba_on(Isa::Portable, &by_data, &q, &dq, &tau);
+                assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "by data, n = {n}, signed {right_angled}");
             }
         }
     }

@@ -6,7 +6,7 @@
 //! [`super::spatial::Placement::inertia_to_parent`]), skips the products with those zeros.
 
 use super::blocks::{cross, dot, matrix, Articulated, Spatial, M3, V3};
-use super::fold::{turn_z, Frame, SignedFrame};
+use super::fold::{turn_z, Frame, Permutation, SignedFrame};
 
 /// I^a of one joint, the blocks without their zero z row and column (T-eq. 67).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,7 +74,7 @@ impl Reduced {
     /// the blocks turned by Rz(q), where the zero z row and column stay zero (a 2-D rotation of
     /// the xy parts), then their entries picked and negated by O, then the translation.
     #[inline(always)]
-    pub fn to_parent_signed(&self, frame: &SignedFrame) -> Articulated {
+    pub fn to_parent_signed(&self, frame: &SignedFrame, o: &impl Permutation) -> Articulated {
         let (s, c) = (frame.sin, frame.cos);
         // Rz A Rz^T of the xy block: G A G^T with G = [[c, -s], [s, c]].
         let aa = self.aa;
@@ -87,7 +87,6 @@ impl Reduced {
         // Rz C Rz^T: the rows combined, then each turned.
         let [l0, l1] = turn_rows(s, c, self.ll[0], self.ll[1]);
         let l = mirrored([turn_z(s, c, l0), turn_z(s, c, l1), turn_z(s, c, self.ll[2])]);
-        let o = &frame.origin;
         translated(o.sandwich(&a), o.sandwich(&b), o.sandwich(&l), frame.translation)
     }
 }
@@ -160,7 +159,7 @@ mod tests {
         let origin = Signed::of(&o).expect("a signed permutation");
         let signed = SignedFrame { sin, cos, origin: &origin, translation: p };
         let general = Frame { rotation: matrix(|r, c| (0..3).map(|k| o[r][k] * rz[k][c]).sum()), translation: p };
-        let (ours, theirs) = (reduced.to_parent_signed(&signed), reduced.to_parent(&general));
+        let (ours, theirs) = (reduced.to_parent_signed(&signed, &origin), reduced.to_parent(&general));
         for (x, y) in [(ours.aa, theirs.aa), (ours.al, theirs.al), (ours.ll, theirs.ll)] {
             for (a, b) in x.iter().flatten().zip(y.iter().flatten()) {
                 assert!((a - b).abs() < 1e-14 * full.norm(), "{x:?} {y:?}");

@@ -88,15 +88,28 @@ pub struct Signed {
     /// O^T's: (O^T x)_c = back_sign_c x_(back_c).
     pub back: [usize; 3],
     pub back_sign: [f64; 3],
+    /// Which of [`KNOWN`] it is, if one.
+    pub known: Option<usize>,
 }
 
 /// How far an entry of O may be from 0 or +-1 and O still count as a signed permutation: the
 /// rounding of rpy angles that are multiples of pi/2 (cos(pi/2) = 6.1e-17 in floating point).
 const SIGNED_TOLERANCE: f64 = 1e-12;
 
+/// The signed permutations that the ABA applies with their indices and signs known to the
+/// compiler ([`Known`]): 1 and the turns of +90 and -90 degrees about x, the O_i of the Panda
+/// and of most descriptions by Denavit-Hartenberg parameters (twists of 0 and +-90 degrees).
+pub const KNOWN: [Signed; 3] = [
+    Signed::IDENTITY,
+    // The turn of +90 degrees about x: (O x) = (x0, -x2, x1).
+    Signed { index: [0, 2, 1], sign: [1.0, -1.0, 1.0], back: [0, 2, 1], back_sign: [1.0, 1.0, -1.0], known: Some(1) },
+    // The turn of -90 degrees about x: (O x) = (x0, x2, -x1).
+    Signed { index: [0, 2, 1], sign: [1.0, 1.0, -1.0], back: [0, 2, 1], back_sign: [1.0, -1.0, 1.0], known: Some(2) },
+];
+
 impl Signed {
     /// The identity, O = 1.
-    pub const IDENTITY: Signed = Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3] };
+    pub const IDENTITY: Signed = Signed { index: [0, 1, 2], sign: [1.0; 3], back: [0, 1, 2], back_sign: [1.0; 3], known: Some(0) };
 
     /// `o` as a signed permutation, if every entry is within [`SIGNED_TOLERANCE`] of 0 or +-1
     /// (one +-1 per row and column). The entries are then taken as exact: the chain's dynamics
@@ -116,29 +129,110 @@ impl Signed {
             (index[r], sign[r]) = (c, row[c].signum());
             (back[c], back_sign[c]) = (r, row[c].signum());
         }
-        Some(Signed { index, sign, back, back_sign })
+        let known = KNOWN.iter().position(|k| (k.index, k.sign) == (index, sign));
+        Some(Signed { index, sign, back, back_sign, known })
     }
+}
+
+/// A signed permutation as the ABA applies it: its rows' indices and signs, and those of O^T.
+/// [`Signed`] holds them as data, for any of the 24; a [`Known`] one has them as constants, and
+/// the compiler then makes each of its products a choice of registers and a negation (the same
+/// bits: a product with +-1 is exact).
+pub trait Permutation {
+    fn index(&self) -> [usize; 3];
+    fn sign(&self) -> [f64; 3];
+    fn back(&self) -> [usize; 3];
+    fn back_sign(&self) -> [f64; 3];
 
     /// O x.
     #[inline(always)]
-    pub fn times(&self, x: V3) -> V3 {
-        let (i, s) = (self.index, self.sign);
+    fn times(&self, x: V3) -> V3 {
+        let (i, s) = (self.index(), self.sign());
         [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
     }
 
     /// O^T x.
     #[inline(always)]
-    pub fn times_t(&self, x: V3) -> V3 {
-        let (i, s) = (self.back, self.back_sign);
+    fn times_t(&self, x: V3) -> V3 {
+        let (i, s) = (self.back(), self.back_sign());
         [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
     }
 
     /// O m O^T: (O m O^T)_rc = sign_r sign_c m_(index_r, index_c).
     #[inline(always)]
-    pub fn sandwich(&self, m: &M3) -> M3 {
-        let (i, s) = (self.index, self.sign);
+    fn sandwich(&self, m: &M3) -> M3 {
+        let (i, s) = (self.index(), self.sign());
         matrix(|r, c| s[r] * s[c] * m[i[r]][i[c]])
     }
+}
+
+impl Permutation for Signed {
+    #[inline(always)]
+    fn index(&self) -> [usize; 3] {
+        self.index
+    }
+    #[inline(always)]
+    fn sign(&self) -> [f64; 3] {
+        self.sign
+    }
+    #[inline(always)]
+    fn back(&self) -> [usize; 3] {
+        self.back
+    }
+    #[inline(always)]
+    fn back_sign(&self) -> [f64; 3] {
+        self.back_sign
+    }
+}
+
+/// Entry `K` of [`KNOWN`], its indices and signs constants.
+#[derive(Debug, Clone, Copy)]
+pub struct Known<const K: usize>;
+
+impl<const K: usize> Permutation for Known<K> {
+    #[inline(always)]
+    fn index(&self) -> [usize; 3] {
+        KNOWN[K].index
+    }
+    #[inline(always)]
+    fn sign(&self) -> [f64; 3] {
+        KNOWN[K].sign
+    }
+    #[inline(always)]
+    fn back(&self) -> [usize; 3] {
+        KNOWN[K].back
+    }
+    #[inline(always)]
+    fn back_sign(&self) -> [f64; 3] {
+        KNOWN[K].back_sign
+    }
+}
+
+/// `$body` with `$o` the permutation `$origin` (a `&Signed`): a [`Known`] one where it is one,
+/// the data otherwise. Each arm is compiled apart; the branch goes the same way for a joint at
+/// every evaluation.
+macro_rules! by_permutation {
+    ($origin:expr, |$o:ident| $body:expr) => {{
+        let origin: &Signed = $origin;
+        match origin.known {
+            Some(0) => {
+                let $o = &Known::<0>;
+                $body
+            }
+            Some(1) => {
+                let $o = &Known::<1>;
+                $body
+            }
+            Some(2) => {
+                let $o = &Known::<2>;
+                $body
+            }
+            _ => {
+                let $o = origin;
+                $body
+            }
+        }
+    }};
 }
 
 /// Rz(q) x for (sin q, cos q): x and y turned, z kept.
@@ -225,20 +319,24 @@ impl<'c> JointFrame<'c> for SignedFrame<'c> {
 
     #[inline(always)]
     fn motion_to_child(&self, m: Spatial) -> Spatial {
-        let to_child = |x: V3| turn_z_t(self.sin, self.cos, self.origin.times_t(x));
-        Spatial { angular: to_child(m.angular), linear: to_child(add(m.linear, cross(m.angular, self.translation))) }
+        by_permutation!(self.origin, |o| {
+            let to_child = |x: V3| turn_z_t(self.sin, self.cos, o.times_t(x));
+            Spatial { angular: to_child(m.angular), linear: to_child(add(m.linear, cross(m.angular, self.translation))) }
+        })
     }
 
     #[inline(always)]
     fn force_to_parent(&self, f: Spatial) -> Spatial {
-        let to_parent = |x: V3| self.origin.times(turn_z(self.sin, self.cos, x));
-        let linear = to_parent(f.linear);
-        Spatial { angular: add(to_parent(f.angular), cross(self.translation, linear)), linear }
+        by_permutation!(self.origin, |o| {
+            let to_parent = |x: V3| o.times(turn_z(self.sin, self.cos, x));
+            let linear = to_parent(f.linear);
+            Spatial { angular: add(to_parent(f.angular), cross(self.translation, linear)), linear }
+        })
     }
 
     #[inline(always)]
     fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated {
-        inertia.to_parent_signed(self)
+        by_permutation!(self.origin, |o| inertia.to_parent_signed(self, o))
     }
 }
 
@@ -254,7 +352,7 @@ mod tests {
         let identity = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
         assert_eq!(Signed::of(&identity), Some(Signed::IDENTITY));
         let signed = Signed::of(&about_x).expect("a turn of 90 degrees about x");
-        assert_eq!((signed.index, signed.sign), ([0, 2, 1], [1.0, -1.0, 1.0]));
+        assert_eq!((signed.index, signed.sign, signed.known), ([0, 2, 1], [1.0, -1.0, 1.0], Some(1)));
         let x = [0.3, -0.7, 1.9];
         assert_eq!(signed.times(x), [0.3, -1.9, -0.7]);
         assert_eq!(signed.times_t(signed.times(x)), x);
@@ -267,6 +365,34 @@ mod tests {
         assert_eq!(Signed::of(&[[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]), None);
         // Two rows picking one entry: no permutation.
         assert_eq!(Signed::of(&[[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]), None);
+    }
+
+    /// Each of [`KNOWN`] is what [`Signed::of`] makes of its matrix, and as a [`Known`] it
+    /// gives the products of its data, bit for bit.
+    #[test]
+    fn a_known_permutation_gives_the_bits_of_its_data() {
+        fn products(o: &impl Permutation, x: V3, m: &M3) -> (V3, V3, M3) {
+            (o.times(x), o.times_t(x), o.sandwich(m))
+        }
+        let x = [0.3, -0.0, 1.9];
+        let m = [[1.0, -2.5, 3.0], [4.0, 0.0, -6.0], [7.0, 8.5, f64::NAN]];
+        let bits = |(a, b, c): (V3, V3, M3)| (a.map(f64::to_bits), b.map(f64::to_bits), c.map(|r| r.map(f64::to_bits)));
+        for (k, known) in KNOWN.iter().enumerate() {
+            let matrix: M3 = core::array::from_fn(|r| core::array::from_fn(|c| if known.index[r] == c { known.sign[r] } else { 0.0 }));
+            assert_eq!(Signed::of(&matrix).as_ref(), Some(known), "{k}");
+            assert_eq!(known.known, Some(k));
+            // O^T O x = x.
+            assert_eq!(known.times_t(known.times(x)), x, "{k}");
+            let ours = match k {
+                0 => products(&Known::<0>, x, &m),
+                1 => products(&Known::<1>, x, &m),
+                _ => products(&Known::<2>, x, &m),
+            };
+            assert_eq!(bits(ours), bits(products(known, x, &m)), "{k}");
+        }
+        // A signed permutation not among them is applied by its data.
+        let about_y = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]];
+        assert_eq!(Signed::of(&about_y).map(|o| o.known), Some(None));
     }
 
     #[test]
