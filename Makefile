@@ -31,7 +31,7 @@ test: setup test-rust test-embedded test-c test-python test-types test-wheel
 
 test-rust:
 	cargo test -p flexjoint-core --release
-	cargo test -p flexjoint-core --release --features parallel --test batch   # rows on 1, 2 and 4 threads
+	cargo test -p flexjoint-core --release --features parallel --test batch --test chain   # rows on 1, 2 and 4 threads
 	cargo test -p flexjoint-bench --release --lib   # the flat reference loop is the engine, bit for bit
 
 # The core without std, as on a microcontroller, and the paper's run in both builds: the same

@@ -430,6 +430,14 @@ fn a_chain_batchs_rows_are_its_single_runs_and_a_cancelled_batch_completes_none(
         }
     }
     assert!(rows[4].divergence.is_some() && rows[4].steps < steps);
+    #[cfg(feature = "parallel")]
+    {
+        // On a pool of its own (with the stack of chain::batch::POOL_STACK), the same rows.
+        let bits = |row: &ChainRow| (row.steps, row.divergence, row.completed, row.metrics.map(|m| m.values().map(f64::to_bits)));
+        let mut pooled = vec![ChainRow::default(); runs.len()];
+        flexjoint_core::chain::batch::run_chains_threads(&runs[..], &mut pooled, &Control::default(), 2).expect("a pool of two threads");
+        assert_eq!(pooled.iter().map(bits).collect::<Vec<_>>(), rows.iter().map(bits).collect::<Vec<_>>());
+    }
     let cancelled = Control::default();
     cancelled.cancel.store(true, core::sync::atomic::Ordering::Relaxed);
     let mut rows = vec![ChainRow::default(); runs.len()];

@@ -85,7 +85,15 @@ pub fn run_chains(source: &(impl ChainSource + ?Sized), rows: &mut [ChainRow], c
     }
 }
 
-/// [`run_chains`] on a rayon pool of `threads` threads (0: one per core).
+/// The stack of each thread of [`run_chains_threads`]'s pool: a chain's run takes a frame of
+/// 1.8 MiB in a debug build, more than rayon's default of 2 MiB leaves beside the pool's own
+/// frames ([`ChainLoop`]; docs/architecture.md, "Debug builds"). Address space only: a
+/// thread's pages are mapped as it touches them, about 12 KiB of them in an optimised build.
+#[cfg(feature = "parallel")]
+const POOL_STACK: usize = 8 << 20;
+
+/// [`run_chains`] on a rayon pool of `threads` threads (0: one per core), each with a stack
+/// that holds a run in a debug build too ([`POOL_STACK`]).
 #[cfg(feature = "parallel")]
 pub fn run_chains_threads(
     source: &(impl ChainSource + ?Sized),
@@ -93,7 +101,7 @@ pub fn run_chains_threads(
     control: &Control,
     threads: usize,
 ) -> Result<(), rayon::ThreadPoolBuildError> {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).stack_size(POOL_STACK).build()?;
     pool.install(|| run_chains(source, rows, control));
     Ok(())
 }
