@@ -101,9 +101,10 @@ fn inward<'c, F: JointFrame<'c>>(chain: &Chain, tau: &[f64], links: &[Link<F>], 
             let articulated = Reduced::of(&inertia, u_column, scaled);
             // p^A + I^a c + U u / d, passed to the parent (T-eq. 67).
             let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, pivot.u));
-            bias = links[i - 1].bias.add(links[i].x.force_to_parent(passed));
+            let (force, moved) = links[i].x.pass_to_parent(passed, &articulated);
+            bias = links[i - 1].bias.add(force);
             inertia = folded[i - 1].blocks;
-            inertia.add_assign(&links[i].x.inertia_to_parent(&articulated));
+            inertia.add_assign(&moved);
         }
     }
 }

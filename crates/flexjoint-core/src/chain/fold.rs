@@ -262,6 +262,12 @@ pub trait JointFrame<'c>: Copy {
     fn force_to_parent(&self, f: Spatial) -> Spatial;
     /// X^T I^a X: the articulated inertia a joint passes, in the parent's frame.
     fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated;
+    /// The force and the articulated inertia a joint passes, both in the parent's frame: what
+    /// the inward pass asks of a joint, at once.
+    #[inline(always)]
+    fn pass_to_parent(&self, f: Spatial, inertia: &Reduced) -> (Spatial, Articulated) {
+        (self.force_to_parent(f), self.inertia_to_parent(inertia))
+    }
 }
 
 /// A folded joint's moving frame in the previous one: x_parent = rotation x_child + translation.
@@ -309,6 +315,23 @@ pub struct SignedFrame<'c> {
     pub translation: V3,
 }
 
+impl SignedFrame<'_> {
+    /// [`JointFrame::motion_to_child`] with O as `o`.
+    #[inline(always)]
+    fn motion_to_child_by(&self, o: &impl Permutation, m: Spatial) -> Spatial {
+        let to_child = |x: V3| turn_z_t(self.sin, self.cos, o.times_t(x));
+        Spatial { angular: to_child(m.angular), linear: to_child(add(m.linear, cross(m.angular, self.translation))) }
+    }
+
+    /// [`JointFrame::force_to_parent`] with O as `o`.
+    #[inline(always)]
+    fn force_to_parent_by(&self, o: &impl Permutation, f: Spatial) -> Spatial {
+        let to_parent = |x: V3| o.times(turn_z(self.sin, self.cos, x));
+        let linear = to_parent(f.linear);
+        Spatial { angular: add(to_parent(f.angular), cross(self.translation, linear)), linear }
+    }
+}
+
 impl<'c> JointFrame<'c> for SignedFrame<'c> {
     type Origin = Signed;
 
@@ -319,24 +342,23 @@ impl<'c> JointFrame<'c> for SignedFrame<'c> {
 
     #[inline(always)]
     fn motion_to_child(&self, m: Spatial) -> Spatial {
-        by_permutation!(self.origin, |o| {
-            let to_child = |x: V3| turn_z_t(self.sin, self.cos, o.times_t(x));
-            Spatial { angular: to_child(m.angular), linear: to_child(add(m.linear, cross(m.angular, self.translation))) }
-        })
+        by_permutation!(self.origin, |o| self.motion_to_child_by(o, m))
     }
 
     #[inline(always)]
     fn force_to_parent(&self, f: Spatial) -> Spatial {
-        by_permutation!(self.origin, |o| {
-            let to_parent = |x: V3| o.times(turn_z(self.sin, self.cos, x));
-            let linear = to_parent(f.linear);
-            Spatial { angular: add(to_parent(f.angular), cross(self.translation, linear)), linear }
-        })
+        by_permutation!(self.origin, |o| self.force_to_parent_by(o, f))
     }
 
     #[inline(always)]
     fn inertia_to_parent(&self, inertia: &Reduced) -> Articulated {
         by_permutation!(self.origin, |o| inertia.to_parent_signed(self, o))
+    }
+
+    /// One choice of O's kind for both.
+    #[inline(always)]
+    fn pass_to_parent(&self, f: Spatial, inertia: &Reduced) -> (Spatial, Articulated) {
+        by_permutation!(self.origin, |o| (self.force_to_parent_by(o, f), inertia.to_parent_signed(self, o)))
     }
 }
 
