@@ -169,6 +169,7 @@ fn outward<'c, 'r, F: JointFrame<'c>>(
 #[cfg(all(test, feature = "std"))]
 mod tests {
     use super::*;
+    use crate::chain::fold::Along;
     use crate::chain::JointSpec;
 
     /// A joint of a seven-joint arm, from `k`: every field different from joint to joint. With
@@ -192,8 +193,17 @@ mod tests {
         } else {
             ([x(0) * 3.0, x(1) * 3.0, x(2) * 3.0], [x(3), x(4), 0.5 + x(5)])
         };
+        // The right-angled chain's joints at the origin, along each axis, or anywhere
+        // (fold::Along).
+        let origin_xyz = match (right_angled, k % 5) {
+            (true, 0) => [0.0; 3],
+            (true, 1) => [0.3 * x(6), 0.0, 0.0],
+            (true, 2) => [0.0, 0.3 * x(7), 0.0],
+            (true, 3) => [0.0, 0.0, 0.4],
+            _ => [0.3 * x(6), 0.3 * x(7), 0.4],
+        };
         JointSpec {
-            origin_xyz: [0.3 * x(6), 0.3 * x(7), 0.4],
+            origin_xyz,
             origin_rpy,
             axis,
             mass: 2.0 + x(8),
@@ -241,6 +251,15 @@ mod tests {
                 }
                 let theirs = aba_on(Isa::Portable, &by_data, &q, &dq, &tau);
                 assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "by data, n = {n}, signed {right_angled}");
+                // Translations along an axis (fold::Along) give the general one's values.
+                if right_angled && n == MAX_JOINTS {
+                    let along: Vec<Along> = chain.folded()[..n].iter().map(|f| f.along).collect();
+                    assert!(along.contains(&Along::Origin) && along.contains(&Along::Anywhere), "{along:?}");
+                    assert!((0..3).all(|axis| along.contains(&Along::Axis(axis))), "{along:?}");
+                }
+                let mut anywhere = chain;
+                anywhere.folded.iter_mut().for_each(|f| f.along = Along::Anywhere);
+                assert_eq!(ours, aba_on(Isa::Portable, &anywhere, &q, &dq, &tau), "anywhere, n = {n}, signed {right_angled}");
             }
         }
     }

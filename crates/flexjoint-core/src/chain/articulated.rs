@@ -6,7 +6,7 @@
 //! [`super::spatial::Placement::inertia_to_parent`]), skips the products with those zeros.
 
 use super::blocks::{cross, dot, matrix, Articulated, Spatial, M3, V3};
-use super::fold::{turn_z, Frame, Permutation, SignedFrame};
+use super::fold::{turn_z, Along, Frame, Permutation, SignedFrame};
 
 /// I^a of one joint, the blocks without their zero z row and column (T-eq. 67).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +67,7 @@ impl Reduced {
         // R C (C symmetric: its column j is its row j), then C' = (R C) R^T.
         let rc = matrix(|i, j| dot(r[i], self.ll[j]));
         let c = mirrored(matrix(|i, j| dot(rc[i], r[j])));
-        translated(a, b, c, p)
+        translated(a, b, c, &p)
     }
 
     /// [`Reduced::to_parent`] for a placement R = O Rz(q) with O a signed permutation (T-eq. 77):
@@ -87,7 +87,15 @@ impl Reduced {
         // Rz C Rz^T: the rows combined, then each turned.
         let [l0, l1] = turn_rows(s, c, self.ll[0], self.ll[1]);
         let l = mirrored([turn_z(s, c, l0), turn_z(s, c, l1), turn_z(s, c, self.ll[2])]);
-        translated(o.sandwich(&a), o.sandwich(&b), o.sandwich(&l), frame.translation)
+        let (a, b, l, p) = (o.sandwich(&a), o.sandwich(&b), o.sandwich(&l), frame.translation);
+        match frame.along {
+            // X^T I X by a rotation alone (Featherstone 2008, eq. 2.66 with P = 0).
+            Along::Origin => Articulated { aa: a, al: b, ll: l },
+            Along::Axis(0) => translated(a, b, l, &OnAxis::<0>(p[0])),
+            Along::Axis(1) => translated(a, b, l, &OnAxis::<1>(p[1])),
+            Along::Axis(_) => translated(a, b, l, &OnAxis::<2>(p[2])),
+            Along::Anywhere => translated(a, b, l, &p),
+        }
     }
 }
 
@@ -97,16 +105,46 @@ fn turn_rows(s: f64, c: f64, x: V3, y: V3) -> [V3; 2] {
     [[c * x[0] - s * y[0], c * x[1] - s * y[1], c * x[2] - s * y[2]], [s * x[0] + c * y[0], s * x[1] + c * y[1], s * x[2] + c * y[2]]]
 }
 
+/// A translation p as the inertias are moved by it: p x v.
+trait Lever {
+    fn cross(&self, v: V3) -> V3;
+}
+
+impl Lever for V3 {
+    #[inline(always)]
+    fn cross(&self, v: V3) -> V3 {
+        cross(*self, v)
+    }
+}
+
+/// p = s e_AXIS: p x v = s (e_AXIS x v), two products. The zero entry is -0.0, which adds
+/// nothing to any number (x + -0.0 = x, for x = +-0.0 too), so the compiler drops the
+/// additions of it; the general p x v there adds a product with 0, which gives the same value
+/// (the sign of a zero sum aside).
+struct OnAxis<const AXIS: usize>(f64);
+
+impl<const AXIS: usize> Lever for OnAxis<AXIS> {
+    #[inline(always)]
+    fn cross(&self, v: V3) -> V3 {
+        let s = self.0;
+        match AXIS {
+            0 => [-0.0, -(s * v[2]), s * v[1]],
+            1 => [s * v[2], -0.0, -(s * v[0])],
+            _ => [-(s * v[1]), s * v[0], -0.0],
+        }
+    }
+}
+
 /// The inertia with rotated blocks A', B', C' moved by the translation p (Featherstone 2008,
 /// eq. 2.66): [[A' + P B'^T - T P, T], [T^T, C']] with P = [p]x and T = B' + P C'.
 #[inline(always)]
-fn translated(a: M3, b: M3, c: M3, p: V3) -> Articulated {
+fn translated(a: M3, b: M3, c: M3, p: &impl Lever) -> Articulated {
     // T = B' + P C': column j of P C' is p x (column j of C') = p x (row j of C').
-    let pc = [cross(p, c[0]), cross(p, c[1]), cross(p, c[2])];
+    let pc = [p.cross(c[0]), p.cross(c[1]), p.cross(c[2])];
     let t = matrix(|i, j| b[i][j] + pc[j][i]);
     // (P B'^T)_ij = (p x B'_j)_i and (-T P)_ij = (p x T_i)_j, T_i the rows.
-    let pb = [cross(p, b[0]), cross(p, b[1]), cross(p, b[2])];
-    let pt = [cross(p, t[0]), cross(p, t[1]), cross(p, t[2])];
+    let pb = [p.cross(b[0]), p.cross(b[1]), p.cross(b[2])];
+    let pt = [p.cross(t[0]), p.cross(t[1]), p.cross(t[2])];
     let aa = mirrored(matrix(|i, j| a[i][j] + pb[j][i] + pt[i][j]));
     Articulated { aa, al: t, ll: c }
 }
@@ -114,6 +152,26 @@ fn translated(a: M3, b: M3, c: M3, p: V3) -> Articulated {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A translation along one axis, or none, moves an inertia as the general one does: the
+    /// same values (`==`, which takes -0.0 for 0.0), with the products by p's zeros left out.
+    #[test]
+    fn a_translation_along_an_axis_is_the_general_one() {
+        let x = |k: usize| (k as f64 * 0.7 + 0.3).sin();
+        let block = |k: usize| matrix(|r, c| x(k + 3 * r.max(c) + r.min(c)));
+        let (a, b, c) = (block(0), matrix(|r, col| x(20 + 3 * r + col)), block(40));
+        let general = |p: V3| translated(a, b, c, &p);
+        let blocks = |m: Articulated| [m.aa, m.al, m.ll];
+        assert_eq!(blocks(general([0.0; 3])), [a, b, c]);
+        for s in [0.0825, -0.316, 1e-300] {
+            assert_eq!(blocks(translated(a, b, c, &OnAxis::<0>(s))), blocks(general([s, 0.0, 0.0])));
+            assert_eq!(blocks(translated(a, b, c, &OnAxis::<1>(s))), blocks(general([0.0, s, 0.0])));
+            assert_eq!(blocks(translated(a, b, c, &OnAxis::<2>(s))), blocks(general([0.0, 0.0, s])));
+        }
+        assert_eq!(Along::of([0.0, -0.0, 0.0]), Along::Origin);
+        assert_eq!(Along::of([0.0, -0.316, 0.0]), Along::Axis(1));
+        assert_eq!(Along::of([-0.0825, 0.384, 0.0]), Along::Anywhere);
+    }
     use crate::chain::fold::{JointFrame, Signed};
     use crate::chain::spatial::{body_inertia, Placement};
     use nalgebra::{Matrix3, Matrix6, Vector3};
@@ -157,7 +215,7 @@ mod tests {
         let rz: M3 = [[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]];
         let p = [translation.x, translation.y, translation.z];
         let origin = Signed::of(&o).expect("a signed permutation");
-        let signed = SignedFrame { sin, cos, origin: &origin, translation: p };
+        let signed = SignedFrame { sin, cos, origin: &origin, translation: p, along: Along::of(p) };
         let general = Frame { rotation: matrix(|r, c| (0..3).map(|k| o[r][k] * rz[k][c]).sum()), translation: p };
         let (ours, theirs) = (reduced.to_parent_signed(&signed, &origin), reduced.to_parent(&general));
         for (x, y) in [(ours.aa, theirs.aa), (ours.al, theirs.al), (ours.ll, theirs.ll)] {

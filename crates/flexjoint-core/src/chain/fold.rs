@@ -21,9 +21,35 @@ use super::Joint;
 pub struct Folded {
     pub origin: M3,
     pub translation: V3,
+    /// Which of p's entries are zero.
+    pub along: Along,
     pub body: Body,
     /// `body` as the blocks the inward pass starts from.
     pub blocks: Articulated,
+}
+
+/// Where a joint's translation p lies: at the origin, along one axis, or anywhere. Robot
+/// descriptions mostly place each joint along one axis of its parent's frame (the Panda: four of
+/// its seven, and two at the origin; Denavit-Hartenberg's a and d are each along one), and the
+/// inward pass then moves an inertia by p with fewer products ([`super::articulated`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Along {
+    Origin,
+    /// The axis 0, 1 or 2 (x, y, z) of p's one nonzero entry.
+    Axis(usize),
+    Anywhere,
+}
+
+impl Along {
+    /// Where `p` lies, by its entries that are exactly zero.
+    pub fn of(p: V3) -> Along {
+        let nonzero: usize = p.iter().filter(|x| **x != 0.0).count();
+        match nonzero {
+            0 => Along::Origin,
+            1 => Along::Axis(p.iter().position(|x| *x != 0.0).expect("one nonzero entry")),
+            _ => Along::Anywhere,
+        }
+    }
 }
 
 /// A rotation A with A e_z = `axis` (a unit vector): columns (x, y, axis), x the first of e_x,
@@ -59,9 +85,11 @@ impl Folded {
             about_origin: sandwich(frame, &about_origin, frame),
         };
         let origin = sandwich(previous, &origin_rotation, frame);
+        let translation = mul_t(previous, [o.translation.x, o.translation.y, o.translation.z]);
         Folded {
             origin,
-            translation: mul_t(previous, [o.translation.x, o.translation.y, o.translation.z]),
+            translation,
+            along: Along::of(translation),
             body,
             blocks: body.blocks(),
         }
@@ -313,6 +341,8 @@ pub struct SignedFrame<'c> {
     pub cos: f64,
     pub origin: &'c Signed,
     pub translation: V3,
+    /// Which of p's entries are zero ([`Folded::along`]).
+    pub along: Along,
 }
 
 impl SignedFrame<'_> {
@@ -337,7 +367,7 @@ impl<'c> JointFrame<'c> for SignedFrame<'c> {
 
     #[inline(always)]
     fn at(folded: &'c Folded, origin: &'c Signed, sin: f64, cos: f64) -> SignedFrame<'c> {
-        SignedFrame { sin, cos, origin, translation: folded.translation }
+        SignedFrame { sin, cos, origin, translation: folded.translation, along: folded.along }
     }
 
     #[inline(always)]
