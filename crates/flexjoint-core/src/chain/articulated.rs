@@ -152,6 +152,9 @@ fn translated(a: M3, b: M3, c: M3, p: &impl Lever) -> Articulated {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::fold::{JointFrame, Signed};
+    use crate::chain::spatial::{body_inertia, Placement};
+    use nalgebra::{Matrix3, Matrix6, Vector3};
 
     /// A translation along one axis, or none, moves an inertia as the general one does: the
     /// same values (`==`, which takes -0.0 for 0.0), with the products by p's zeros left out.
@@ -172,9 +175,6 @@ mod tests {
         assert_eq!(Along::of([0.0, -0.316, 0.0]), Along::Axis(1));
         assert_eq!(Along::of([-0.0825, 0.384, 0.0]), Along::Anywhere);
     }
-    use crate::chain::fold::{JointFrame, Signed};
-    use crate::chain::spatial::{body_inertia, Placement};
-    use nalgebra::{Matrix3, Matrix6, Vector3};
 
     #[test]
     fn the_reduced_transform_is_the_general_one() {

@@ -31,7 +31,8 @@ pub struct Folded {
 /// Where a joint's translation p lies: at the origin, along one axis, or anywhere. Robot
 /// descriptions mostly place each joint along one axis of its parent's frame (the Panda: four of
 /// its seven, and two at the origin; Denavit-Hartenberg's a and d are each along one), and the
-/// inward pass then moves an inertia by p with fewer products ([`super::articulated`]).
+/// inward pass of the signed path ([`SignedFrame`]) then moves an inertia by p with fewer
+/// products ([`super::articulated`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Along {
     Origin,
