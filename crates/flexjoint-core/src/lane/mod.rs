@@ -12,8 +12,9 @@
 //! transcendental functions are not the scalar ones; `pulp` dispatches at run time but through
 //! closures over its own `Simd` trait, which every block would have to be written against;
 //! simba's traits are large and evaluate transcendental functions lane by lane with the
-//! platform's `sin`. [`Wide`] is a plain array, portable but left to LLVM's vectoriser, which
-//! keeps it scalar in the loop (docs/performance.md); the batch's kernels use `x86`'s register
+//! platform's `sin`. [`Wide`] is a plain array, portable; LLVM's vectoriser keeps it scalar in
+//! the loop (docs/performance.md), so on x86-64 its +, -, * and / go two lanes at a time in
+//! SSE2 registers, which every x86-64 processor has. The batch's kernels use `x86`'s register
 //! types, one intrinsic per operation, compiled with AVX2/AVX-512 enabled and chosen at run
 //! time.
 
@@ -217,28 +218,68 @@ macro_rules! lanewise {
         }
     };
 }
-lanewise!(Wide, Add, add, +);
-lanewise!(Wide, Sub, sub, -);
-lanewise!(Wide, Mul, mul, *);
-lanewise!(Wide, Div, div, /);
-lanewise!(WideMask, BitAnd, bitand, &);
-lanewise!(WideMask, BitOr, bitor, |);
-
-macro_rules! lanewise_assign {
-    ($trait:ident, $method:ident, $op:tt) => {
+/// `impl $trait for Wide<N>`: the operation lane by lane, two lanes at a time in SSE2
+/// registers where N is even on x86-64 (its baseline: every such processor has them). Each lane
+/// of `$sse` is the scalar operation, the same bits. LLVM unrolls the lane loop of [`lanewise`]
+/// fully, and the workspace builds without SLP vectorisation (`.cargo/config.toml`), so nothing
+/// packs its scalars again: the chain's loop on `Wide<8>` took eight scalar operations for one
+/// (docs/performance.md).
+macro_rules! pairwise {
+    ($trait:ident, $method:ident, $op:tt, $sse:ident) => {
         impl<const N: usize> $trait for Wide<N> {
+            type Output = Self;
             #[inline(always)]
-            fn $method(&mut self, other: Self) {
-                for i in 0..N {
-                    self.0[i] $op other.0[i];
+            fn $method(self, other: Self) -> Self {
+                let mut out = self.0;
+                #[cfg(target_arch = "x86_64")]
+                if N % 2 == 0 {
+                    use core::arch::x86_64::*;
+                    let mut k = 0;
+                    while k < N {
+                        // SAFETY: k + 1 < N: both loads and the store are in bounds; SSE2 is
+                        // part of x86-64.
+                        unsafe {
+                            let x = _mm_loadu_pd(self.0.as_ptr().add(k));
+                            let y = _mm_loadu_pd(other.0.as_ptr().add(k));
+                            _mm_storeu_pd(out.as_mut_ptr().add(k), $sse(x, y));
+                        }
+                        k += 2;
+                    }
+                    return Wide(out);
                 }
+                for i in 0..N {
+                    out[i] = self.0[i] $op other.0[i];
+                }
+                Wide(out)
             }
         }
     };
 }
-lanewise_assign!(AddAssign, add_assign, +=);
-lanewise_assign!(SubAssign, sub_assign, -=);
-lanewise_assign!(MulAssign, mul_assign, *=);
+pairwise!(Add, add, +, _mm_add_pd);
+pairwise!(Sub, sub, -, _mm_sub_pd);
+pairwise!(Mul, mul, *, _mm_mul_pd);
+pairwise!(Div, div, /, _mm_div_pd);
+lanewise!(WideMask, BitAnd, bitand, &);
+lanewise!(WideMask, BitOr, bitor, |);
+
+impl<const N: usize> AddAssign for Wide<N> {
+    #[inline(always)]
+    fn add_assign(&mut self, other: Self) {
+        *self = *self + other;
+    }
+}
+impl<const N: usize> SubAssign for Wide<N> {
+    #[inline(always)]
+    fn sub_assign(&mut self, other: Self) {
+        *self = *self - other;
+    }
+}
+impl<const N: usize> MulAssign for Wide<N> {
+    #[inline(always)]
+    fn mul_assign(&mut self, other: Self) {
+        *self = *self * other;
+    }
+}
 
 impl<const N: usize> Neg for Wide<N> {
     type Output = Self;
@@ -359,6 +400,37 @@ mod tests {
             assert_eq!(Wide::select(wa.lt(wb), wa, wb).lane(i), if a[i] < b[i] { a[i] } else { b[i] });
         }
         assert!(Wide::<4>::any(wa.lt(wb)) && !Wide::<4>::all(wa.lt(wb)));
+    }
+
+    /// +, -, * and / (and their assignments) of every lane at widths even (two lanes at a time
+    /// in SSE2 registers on x86-64) and odd (one at a time): the scalar operation's bits, with
+    /// zeros of both signs, subnormals, infinities and NaN among the operands.
+    #[test]
+    fn arithmetic_has_the_scalar_bits_at_every_width() {
+        fn check<const N: usize>() {
+            let values = [1.5, -0.0, 0.0, 5e-324, -2.25e-310, f64::INFINITY, f64::NAN, -7.0, 1e300, 3.0, -1e-300];
+            let a: [f64; N] = core::array::from_fn(|i| values[i % values.len()]);
+            let b: [f64; N] = core::array::from_fn(|i| values[(i * 5 + 3) % values.len()]);
+            let (wa, wb) = (Wide(a), Wide(b));
+            type Scalar = fn(f64, f64) -> f64;
+            let ops: [(Wide<N>, Scalar); 4] = [(wa + wb, |x, y| x + y), (wa - wb, |x, y| x - y), (wa * wb, |x, y| x * y), (wa / wb, |x, y| x / y)];
+            for (k, (ours, scalar)) in ops.iter().enumerate() {
+                for i in 0..N {
+                    assert_eq!(ours.lane(i).to_bits(), scalar(a[i], b[i]).to_bits(), "N = {N}, op {k}, lane {i}");
+                }
+            }
+            let (mut added, mut subtracted, mut multiplied) = (wa, wa, wa);
+            added += wb;
+            subtracted -= wb;
+            multiplied *= wb;
+            let bits = |w: Wide<N>| w.0.map(f64::to_bits);
+            assert_eq!((bits(added), bits(subtracted), bits(multiplied)), (bits(wa + wb), bits(wa - wb), bits(wa * wb)), "N = {N}");
+        }
+        check::<1>();
+        check::<3>();
+        check::<4>();
+        check::<8>();
+        check::<16>();
     }
 
     #[test]
