@@ -428,7 +428,9 @@ mod tests {
             (o.times(x), o.times_t(x), o.sandwich(m))
         }
         let x = [0.3, -0.0, 1.9];
-        let m = [[1.0, -2.5, 3.0], [4.0, 0.0, -6.0], [7.0, 8.5, f64::NAN]];
+        // No NaN: the product of one with -1 is a NaN of either sign (x86's multiplication keeps
+        // the sign, the compiler's negation flips it).
+        let m = [[1.0, -2.5, 3.0], [4.0, 0.0, -6.0], [7.0, 8.5, f64::INFINITY]];
         let bits = |(a, b, c): (V3, V3, M3)| (a.map(f64::to_bits), b.map(f64::to_bits), c.map(|r| r.map(f64::to_bits)));
         for (k, known) in KNOWN.iter().enumerate() {
             let matrix: M3 = core::array::from_fn(|r| core::array::from_fn(|c| if known.index[r] == c { known.sign[r] } else { 0.0 }));

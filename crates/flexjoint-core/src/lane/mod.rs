@@ -403,8 +403,8 @@ mod tests {
     }
 
     /// +, -, * and / (and their assignments) of every lane at widths even (two lanes at a time
-    /// in SSE2 registers on x86-64) and odd (one at a time): the scalar operation's bits, with
-    /// zeros of both signs, subnormals, infinities and NaN among the operands.
+    /// in SSE2 registers on x86-64) and odd (one at a time): the scalar operation's bits (a NaN
+    /// for a NaN), with zeros of both signs, subnormals, infinities and NaN among the operands.
     #[test]
     fn arithmetic_has_the_scalar_bits_at_every_width() {
         fn check<const N: usize>() {
@@ -414,17 +414,22 @@ mod tests {
             let (wa, wb) = (Wide(a), Wide(b));
             type Scalar = fn(f64, f64) -> f64;
             let ops: [(Wide<N>, Scalar); 4] = [(wa + wb, |x, y| x + y), (wa - wb, |x, y| x - y), (wa * wb, |x, y| x * y), (wa / wb, |x, y| x / y)];
+            // A NaN's sign and payload are not the operation's (Rust leaves them open, and a
+            // result the compiler computes, 0 / 0 here, need not have the processor's bits).
+            let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
             for (k, (ours, scalar)) in ops.iter().enumerate() {
                 for i in 0..N {
-                    assert_eq!(ours.lane(i).to_bits(), scalar(a[i], b[i]).to_bits(), "N = {N}, op {k}, lane {i}");
+                    let (x, y) = (ours.lane(i), scalar(a[i], b[i]));
+                    assert!(same(x, y), "N = {N}, op {k}, lane {i}: {x:e} {y:e}");
                 }
             }
             let (mut added, mut subtracted, mut multiplied) = (wa, wa, wa);
             added += wb;
             subtracted -= wb;
             multiplied *= wb;
-            let bits = |w: Wide<N>| w.0.map(f64::to_bits);
-            assert_eq!((bits(added), bits(subtracted), bits(multiplied)), (bits(wa + wb), bits(wa - wb), bits(wa * wb)), "N = {N}");
+            for (assigned, binary) in [(added, wa + wb), (subtracted, wa - wb), (multiplied, wa * wb)] {
+                assert!((0..N).all(|i| same(assigned.lane(i), binary.lane(i))), "N = {N}");
+            }
         }
         check::<1>();
         check::<3>();
