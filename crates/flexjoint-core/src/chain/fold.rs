@@ -168,49 +168,35 @@ impl Signed {
 /// the compiler then makes each of its products a choice of registers and a negation (the same
 /// bits: a product with +-1 is exact).
 pub trait Permutation {
-    fn index(&self) -> [usize; 3];
-    fn sign(&self) -> [f64; 3];
-    fn back(&self) -> [usize; 3];
-    fn back_sign(&self) -> [f64; 3];
+    /// Its indices and signs: a constant for a [`Known`] one, so that the products below fold.
+    fn data(&self) -> Signed;
 
     /// O x.
     #[inline(always)]
     fn times(&self, x: V3) -> V3 {
-        let (i, s) = (self.index(), self.sign());
+        let Signed { index: i, sign: s, .. } = self.data();
         [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
     }
 
     /// O^T x.
     #[inline(always)]
     fn times_t(&self, x: V3) -> V3 {
-        let (i, s) = (self.back(), self.back_sign());
+        let Signed { back: i, back_sign: s, .. } = self.data();
         [s[0] * x[i[0]], s[1] * x[i[1]], s[2] * x[i[2]]]
     }
 
     /// O m O^T: (O m O^T)_rc = sign_r sign_c m_(index_r, index_c).
     #[inline(always)]
     fn sandwich(&self, m: &M3) -> M3 {
-        let (i, s) = (self.index(), self.sign());
+        let Signed { index: i, sign: s, .. } = self.data();
         matrix(|r, c| s[r] * s[c] * m[i[r]][i[c]])
     }
 }
 
 impl Permutation for Signed {
     #[inline(always)]
-    fn index(&self) -> [usize; 3] {
-        self.index
-    }
-    #[inline(always)]
-    fn sign(&self) -> [f64; 3] {
-        self.sign
-    }
-    #[inline(always)]
-    fn back(&self) -> [usize; 3] {
-        self.back
-    }
-    #[inline(always)]
-    fn back_sign(&self) -> [f64; 3] {
-        self.back_sign
+    fn data(&self) -> Signed {
+        *self
     }
 }
 
@@ -220,20 +206,8 @@ pub struct Known<const K: usize>;
 
 impl<const K: usize> Permutation for Known<K> {
     #[inline(always)]
-    fn index(&self) -> [usize; 3] {
-        KNOWN[K].index
-    }
-    #[inline(always)]
-    fn sign(&self) -> [f64; 3] {
-        KNOWN[K].sign
-    }
-    #[inline(always)]
-    fn back(&self) -> [usize; 3] {
-        KNOWN[K].back
-    }
-    #[inline(always)]
-    fn back_sign(&self) -> [f64; 3] {
-        KNOWN[K].back_sign
+    fn data(&self) -> Signed {
+        KNOWN[K]
     }
 }
 
