@@ -70,17 +70,17 @@ struct Link<F> {
     bias: Spatial,
 }
 
-/// What the inward pass leaves each joint for the accelerations: U = I^A e_z, d = U_z and
-/// u = tau - p^A_z (T-eq. 67).
+/// What the inward pass leaves each joint for the accelerations: U / d and u / d, with
+/// U = I^A e_z, d = U_z and u = tau - p^A_z (T-eq. 67), so that q'' takes no division
+/// (T-eq. 80).
 #[derive(Clone, Copy)]
 struct Pivot {
-    u_column: Spatial,
-    d: f64,
-    u: f64,
+    scaled: Spatial,
+    free: f64,
 }
 
 impl Pivot {
-    const ZERO: Pivot = Pivot { u_column: Spatial::ZERO, d: 1.0, u: 0.0 };
+    const ZERO: Pivot = Pivot { scaled: Spatial::ZERO, free: 0.0 };
 }
 
 /// The inward pass (T-eq. 67): each link's articulated inertia I^A and bias force p^A, its own
@@ -94,13 +94,14 @@ fn inward<'c, F: JointFrame<'c>>(chain: &Chain, tau: &[f64], links: &[Link<F>], 
     for i in (0..links.len()).rev() {
         // U = I^A e_z, d = S^T U, u = tau - S^T p^A (T-eq. 67).
         let u_column = inertia.column_z();
-        let pivot = Pivot { u_column, d: u_column.angular[2], u: tau[i] - bias.angular[2] };
-        pivots[i] = pivot;
+        let u = tau[i] - bias.angular[2];
+        let inverse = 1.0 / u_column.angular[2];
+        let scaled = scale(u_column, inverse);
+        pivots[i] = Pivot { scaled, free: u * inverse };
         if i > 0 {
-            let scaled = scale(u_column, 1.0 / pivot.d);
             let articulated = Reduced::of(&inertia, u_column, scaled);
             // p^A + I^a c + U u / d, passed to the parent (T-eq. 67).
-            let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, pivot.u));
+            let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, u));
             let (force, moved) = links[i].x.pass_to_parent(passed, &articulated);
             bias = links[i - 1].bias.add(force);
             inertia = folded[i - 1].blocks;
@@ -109,16 +110,17 @@ fn inward<'c, F: JointFrame<'c>>(chain: &Chain, tau: &[f64], links: &[Link<F>], 
     }
 }
 
-/// The second outward pass (T-eq. 67): q''_i = (u_i - U_i^T (X_i a_i-1 + c_i)) / d_i and
-/// a_i = X_i a_i-1 + c_i + S q''_i; the base accelerates at -g, which puts every link under
-/// gravity (as in RNEA).
+/// The second outward pass (T-eqs. 67 and 80): q''_i = u_i / d_i - (U_i / d_i)^T (X_i a_i-1 + c_i)
+/// and a_i = X_i a_i-1 + c_i + S q''_i; the base accelerates at -g, which puts every link under
+/// gravity (as in RNEA). Both factors come from the inward pass, so that the chain of
+/// dependences from joint to joint has no division in it.
 #[inline(always)]
 fn accelerations<'c, F: JointFrame<'c>>(chain: &Chain, links: &[Link<F>], pivots: &[Pivot]) -> Joints {
     let mut ddq = [0.0; MAX_JOINTS];
     let mut a = Spatial { angular: [0.0; 3], linear: [-chain.gravity.x, -chain.gravity.y, -chain.gravity.z] };
     for (i, (link, pivot)) in links.iter().zip(pivots).enumerate() {
         a = link.x.motion_to_child(a).add(link.c);
-        ddq[i] = (pivot.u - dot(pivot.u_column.angular, a.angular) - dot(pivot.u_column.linear, a.linear)) / pivot.d;
+        ddq[i] = pivot.free - dot(pivot.scaled.angular, a.angular) - dot(pivot.scaled.linear, a.linear);
         a.angular[2] += ddq[i];
     }
     ddq
