@@ -75,7 +75,9 @@ struct Link<F> {
 /// (T-eq. 80).
 #[derive(Clone, Copy)]
 struct Pivot {
+    /// U / d.
     scaled: Spatial,
+    /// u / d: the joint's q'' where X_i a_i-1 + c_i = 0 (T-eq. 80).
     free: f64,
 }
 
