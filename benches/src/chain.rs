@@ -19,7 +19,9 @@
 //! joint, the motors with it) on two threads (rayon), metrics only, in scenario-steps (one
 //! chain's control period) per second, best and median of its rounds.
 //! With `aba` after the scenario, only the ABA is timed (for `benches/run.py`, which alternates
-//! it with Pinocchio's). Prints one JSON line.
+//! it with Pinocchio's); with `period`, only the seven-joint period (for counting its
+//! instructions under cachegrind, which the noise of a shared machine does not move). Prints one
+//! JSON line.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -53,6 +55,27 @@ const BATCH_THREADS: usize = 2;
 pub fn state(k: usize, i: usize) -> (f64, f64, f64) {
     let (k, i) = (k as f64, i as f64);
     (1.2 * (0.7 * k + 1.3 * i).sin(), (0.3 * k + 0.9 * i + 0.5).cos(), 5.0 * (0.11 * k + 2.1 * i + 1.0).sin())
+}
+
+/// What `flexjoint-bench ROUNDS chain SCENARIO [PART]` times: everything above, the ABA alone
+/// or the scenario's period alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    All,
+    Aba,
+    Period,
+}
+
+impl Part {
+    /// The part named by the fourth argument, if any.
+    pub fn of(arg: Option<&str>) -> Part {
+        match arg {
+            None => Part::All,
+            Some("aba") => Part::Aba,
+            Some("period") => Part::Period,
+            Some(other) => panic!("chain's fourth argument is {other:?}; allowed: aba, period, or none"),
+        }
+    }
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -203,7 +226,13 @@ fn json_list(v: &[f64]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
+/// The medians of `rounds` rounds of `time`, after one that warms caches and the allocator.
+fn timed_rounds(rounds: usize, mut time: impl FnMut() -> f64) -> f64 {
+    time();
+    median((0..rounds.max(1)).map(|_| time()).collect())
+}
+
+pub fn main(rounds: usize, path: Option<String>, part: Part) {
     let path = path.unwrap_or_else(|| DEFAULT_SCENARIO.to_string());
     let table = table(&path);
     let scenario = read(&table);
@@ -213,15 +242,9 @@ pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
     let [q, dq, tau] = &states[0];
     let ddq0 = aba(&chain, q, dq, tau);
     let head = format!("\"scenario\": {path:?}, \"joints\": {n}, \"states\": {STATES}, \"rounds\": {rounds}, \"ddq0\": {}", json_list(&ddq0[..n]));
-    if aba_only {
-        let mut t_aba = Vec::new();
-        for round in 0..rounds + 1 {
-            let s = time_aba(&chain, &states);
-            if round > 0 {
-                t_aba.push(s);
-            }
-        }
-        println!("{{{head}, \"aba_ns\": {:.3}}}", median(t_aba) * 1e9);
+    if part == Part::Aba {
+        let aba_s = timed_rounds(rounds, || time_aba(&chain, &states));
+        println!("{{{head}, \"aba_ns\": {:.3}}}", aba_s * 1e9);
         return;
     }
     let (_, seven, diverged) = timed_loop(&table);
@@ -229,6 +252,11 @@ pub fn main(rounds: usize, path: Option<String>, aba_only: bool) {
         None => "\"gains\": \"the scenario's\"".to_string(),
         Some(why) => format!("\"gains\": \"shared\", \"scenario_diverges\": {why:?}"),
     };
+    if part == Part::Period {
+        let period_s = timed_rounds(rounds, || time_period(&seven));
+        println!("{{{head}, {gains}, \"period_ns\": {:.3}, \"periods\": {}, \"ts\": {:e}}}", period_s * 1e9, seven.steps, seven.model.ts);
+        return;
+    }
     let setup = Setup::proposed_both(1e-4, 100_000);
     let flat = setup.flat();
     let one = one_joint(&setup);

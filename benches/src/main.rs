@@ -32,9 +32,9 @@ fn main() {
         return;
     }
     if only == "chain" {
-        // `flexjoint-bench ROUNDS chain [SCENARIO [aba]]` (`chain.rs`).
-        let aba_only = std::env::args().nth(4).is_some_and(|a| a == "aba");
-        chain::main(rounds, std::env::args().nth(3), aba_only);
+        // `flexjoint-bench ROUNDS chain [SCENARIO [aba|period]]` (`chain.rs`).
+        let part = chain::Part::of(std::env::args().nth(4).as_deref());
+        chain::main(rounds, std::env::args().nth(3), part);
         return;
     }
     if only == "batch" {
