@@ -106,8 +106,7 @@ fn inward<'c, F: JointFrame<'c>>(chain: &Chain, tau: &[f64], links: &[Link<F>], 
             let passed = bias.add(articulated.times_xy(links[i].c)).add(scale(scaled, u));
             let (force, moved) = links[i].x.pass_to_parent(passed, &articulated);
             bias = links[i - 1].bias.add(force);
-            inertia = folded[i - 1].blocks;
-            inertia.add_assign(&moved);
+            inertia = folded[i - 1].body.plus(&moved);
         }
     }
 }
@@ -155,15 +154,19 @@ fn outward<'c, 'r, F: JointFrame<'c>>(
     dq: &[f64],
     room: &'r mut [MaybeUninit<Link<F>>; MAX_JOINTS],
 ) -> &'r [Link<F>] {
-    let n = chain.n();
+    let n = chain.n().min(MAX_JOINTS);
     let angles = Wide(core::array::from_fn(|i| if i < n { q[i] } else { 0.0 }));
     let (sin, cos) = sin_cos_8(isa, angles);
+    let (folded, dq) = (chain.folded(), &dq[..n]);
     let mut v = Spatial::ZERO;
-    for (i, ((link, folded), origin)) in room.iter_mut().zip(chain.folded()).zip(origins).enumerate().take(n) {
-        let x = F::at(folded, origin, sin.lane(i), cos.lane(i));
+    // Indexed (i < n <= MAX_JOINTS: no bounds checks). The zip of the three arrays with
+    // `enumerate` and `take` took about 15 instructions of loop control per joint (cachegrind's
+    // lines of `zip` and `take`; docs/performance.md).
+    for i in 0..n {
+        let x = F::at(&folded[i], &origins[i], sin.lane(i), cos.lane(i));
         v = x.motion_to_child(v);
         v.angular[2] += dq[i];
-        link.write(Link { x, c: v.cross_z(dq[i]), bias: v.cross_force(folded.body.times(v)) });
+        room[i].write(Link { x, c: v.cross_z(dq[i]), bias: v.cross_force(folded[i].body.times(v)) });
     }
     // SAFETY: the loop above wrote the first n entries (n <= MAX_JOINTS), and a
     // `MaybeUninit<Link<F>>` has the layout of a `Link<F>`.

@@ -100,6 +100,20 @@ impl Body {
         Spatial { angular, linear }
     }
 
+    /// This inertia plus `other`, as the inward pass adds a link's own to what its child passes
+    /// (T-eq. 67): [`Body::blocks`] + `other` without the additions of the blocks' zeros, the
+    /// diagonal of m [c]x and the off-diagonal of m 1 (the same values).
+    #[inline(always)]
+    pub fn plus(&self, other: &Articulated) -> Articulated {
+        let ([x, y, z], m) = (self.moment, self.mass);
+        let (a, l) = (other.al, other.ll);
+        Articulated {
+            aa: matrix(|r, c| self.about_origin[r][c] + other.aa[r][c]),
+            al: [[a[0][0], a[0][1] - z, a[0][2] + y], [a[1][0] + z, a[1][1], a[1][2] - x], [a[2][0] - y, a[2][1] + x, a[2][2]]],
+            ll: [[l[0][0] + m, l[0][1], l[0][2]], [l[1][0], l[1][1] + m, l[1][2]], [l[2][0], l[2][1], l[2][2] + m]],
+        }
+    }
+
     /// The same inertia as the blocks of a 6x6 (T-eq. 61): [[I_o, m [c]x], [m [c]x^T, m 1]].
     pub fn blocks(&self) -> Articulated {
         let [x, y, z] = self.moment;
@@ -117,21 +131,27 @@ pub struct Articulated {
 }
 
 impl Articulated {
-    #[inline(always)]
-    pub fn add_assign(&mut self, other: &Articulated) {
-        for r in 0..3 {
-            for c in 0..3 {
-                self.aa[r][c] += other.aa[r][c];
-                self.al[r][c] += other.al[r][c];
-                self.ll[r][c] += other.ll[r][c];
-            }
-        }
-    }
-
     /// Column z of the angular rows and columns, I e_z (the joint's U = I^A S, T-eq. 67):
     /// (aa[.][2], al[2][.]).
     #[inline(always)]
     pub fn column_z(&self) -> Spatial {
         Spatial { angular: [self.aa[0][2], self.aa[1][2], self.aa[2][2]], linear: self.al[2] }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A link's inertia plus another is the sum of their blocks, entry by entry: the same
+    /// values without the additions of the blocks' zeros.
+    #[test]
+    fn a_body_plus_an_inertia_is_the_sum_of_their_blocks() {
+        let x = |k: usize| (k as f64 * 0.61 + 0.2).sin();
+        let body = Body { mass: 2.5, moment: [x(0), x(1), x(2)], about_origin: matrix(|r, c| x(3 + 3 * r.max(c) + r.min(c))) };
+        let other = Articulated { aa: matrix(|r, c| x(20 + 3 * r + c)), al: matrix(|r, c| x(30 + 3 * r + c)), ll: matrix(|r, c| x(40 + 3 * r + c)) };
+        let (blocks, sum) = (body.blocks(), |a: &M3, b: &M3| matrix(|r, c| a[r][c] + b[r][c]));
+        let expected = Articulated { aa: sum(&blocks.aa, &other.aa), al: sum(&blocks.al, &other.al), ll: sum(&blocks.ll, &other.ll) };
+        assert_eq!(body.plus(&other), expected);
     }
 }
