@@ -226,7 +226,8 @@ fn json_list(v: &[f64]) -> String {
     format!("[{}]", items.join(", "))
 }
 
-/// The medians of `rounds` rounds of `time`, after one that warms caches and the allocator.
+/// The median of `rounds` rounds of `time` (at least one), after a round that warms caches and
+/// the allocator.
 fn timed_rounds(rounds: usize, mut time: impl FnMut() -> f64) -> f64 {
     time();
     median((0..rounds.max(1)).map(|_| time()).collect())
