@@ -204,7 +204,13 @@ impl<L: Lane> Signal<L> {
             // The usual single term without the loop: -0.0 + v is v.
             return self.terms[0].value(t);
         }
-        self.terms[..self.len].iter().fold(L::splat(-0.0), |sum, term| sum + term.value(t))
+        // A loop, not `Iterator::fold`: the same sum in fewer instructions (docs/performance.md,
+        // "The loop around the ABAs").
+        let mut sum = L::splat(-0.0);
+        for term in &self.terms[..self.len] {
+            sum += term.value(t);
+        }
+        sum
     }
 
     /// Time derivative at `t` (steps contribute 0), summed as [`Signal::value_lanes`].
@@ -214,6 +220,10 @@ impl<L: Lane> Signal<L> {
         if self.len == 1 {
             return self.terms[0].derivative(t);
         }
-        self.terms[..self.len].iter().fold(L::splat(-0.0), |sum, term| sum + term.derivative(t))
+        let mut sum = L::splat(-0.0);
+        for term in &self.terms[..self.len] {
+            sum += term.derivative(t);
+        }
+        sum
     }
 }

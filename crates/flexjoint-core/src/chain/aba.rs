@@ -243,6 +243,10 @@ mod tests {
                 let (q, dq, tau) = (state(0), state(1), state(2));
                 let ours = aba_on(Isa::Portable, &chain, &q, &dq, &tau);
                 assert!(ours[..n].iter().all(|x| x.is_finite()));
+                // Entries past n are not read: the plant passes every lane of its vectors.
+                let first_n = |x: Joints| -> Joints { core::array::from_fn(|i| if i < n { x[i] } else { 0.0 }) };
+                let padded_with_zeros = aba_on(Isa::Portable, &chain, &first_n(q), &first_n(dq), &first_n(tau));
+                assert_eq!(ours.map(f64::to_bits), padded_with_zeros.map(f64::to_bits), "n = {n}");
                 for &isa in &paths {
                     let theirs = aba_on(isa, &chain, &q, &dq, &tau);
                     assert_eq!(ours.map(f64::to_bits), theirs.map(f64::to_bits), "{isa:?}, n = {n}, signed {right_angled}");

@@ -13,7 +13,7 @@
 
 use super::aba::aba;
 use super::crba::crba;
-use super::{Chain, ChainError, Joints, MAX_JOINTS};
+use super::{Chain, ChainError, Joints};
 use crate::error::{non_negative, positive};
 use crate::lane::Lane;
 use crate::plant::{Dynamics, States};
@@ -61,7 +61,7 @@ impl<L: Lane> ChainPlant<L> {
     /// Total mechanical energy 1/2 q'^T M q' + 1/2 sum B th'^2 + 1/2 sum K (th - q)^2 + V(q):
     /// conserved when D = 0 and no torque acts (T-eq. 68).
     pub fn energy(&self, x: &States<L>) -> f64 {
-        let [q, dq, th, dth] = x.map(|v| joints(self.chain.n(), v));
+        let [q, dq, th, dth] = x.map(joints);
         let m = crba(&self.chain, &q);
         let mut energy = self.chain.potential_energy(&q);
         for i in 0..self.chain.n() {
@@ -74,14 +74,12 @@ impl<L: Lane> ChainPlant<L> {
     }
 }
 
-/// The first `n` lanes of `v` as a chain's array.
+/// The lanes of `v` as a chain's array, zeros past them. Lanes past the chain's n joints come
+/// along: the algorithms read only the first n entries, and a copy of every lane is one copy
+/// of the vector, where a copy of n lanes was a loop (docs/performance.md).
 #[inline(always)]
-fn joints<L: Lane>(n: usize, v: L) -> Joints {
-    let mut out = [0.0; MAX_JOINTS];
-    for (i, x) in out.iter_mut().enumerate().take(n) {
-        *x = v.lane(i);
-    }
-    out
+fn joints<L: Lane>(v: L) -> Joints {
+    core::array::from_fn(|i| if i < L::WIDTH { v.lane(i) } else { 0.0 })
 }
 
 impl<L: Lane> Dynamics<L> for ChainPlant<L> {
@@ -89,9 +87,8 @@ impl<L: Lane> Dynamics<L> for ChainPlant<L> {
     /// link accelerations by the articulated-body algorithm.
     #[inline]
     fn derivative(&self, x: &States<L>, tau_m: L, tau_f: L, tau_ext: L) -> States<L> {
-        let n = self.chain.n();
         let tau = self.k * (x[2] - x[0]) + self.d * (x[3] - x[1]);
-        let ddq = aba(&self.chain, &joints(n, x[0]), &joints(n, x[1]), &joints(n, tau + tau_ext));
+        let ddq = aba(&self.chain, &joints(x[0]), &joints(x[1]), &joints(tau + tau_ext));
         [x[1], L::from_fn(|i| ddq.get(i).copied().unwrap_or(0.0)), x[3], (tau_m + tau_f - tau) * self.inv_b]
     }
 }

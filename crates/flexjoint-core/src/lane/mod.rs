@@ -13,8 +13,8 @@
 //! closures over its own `Simd` trait, which every block would have to be written against;
 //! simba's traits are large and evaluate transcendental functions lane by lane with the
 //! platform's `sin`. [`Wide`] is a plain array, portable; LLVM's vectoriser keeps it scalar in
-//! the loop (docs/performance.md), so on x86-64 its +, -, * and / go two lanes at a time in
-//! SSE2 registers, which every x86-64 processor has. The batch's kernels use `x86`'s register
+//! the loop (docs/performance.md), so on x86-64 its arithmetic, comparisons and selections go
+//! two lanes at a time in SSE2 registers, which every x86-64 processor has. The batch's kernels use `x86`'s register
 //! types, one intrinsic per operation, compiled with AVX2/AVX-512 enabled and chosen at run
 //! time.
 
@@ -198,9 +198,24 @@ impl Lane for f64 {
 #[repr(C, align(64))]
 pub struct Wide<const N: usize>(pub [f64; N]);
 
-/// One truth value per lane of a [`Wide`].
+/// One truth value per lane of a [`Wide`], as SSE2's comparisons leave it: every bit of the
+/// lane set for true, none for false. A selection is then three bitwise operations, two lanes
+/// at a time, where a `bool` per lane took a branch per lane (docs/performance.md).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub struct WideMask<const N: usize>(pub [bool; N]);
+pub struct WideMask<const N: usize>(pub [u64; N]);
+
+/// A lane of a [`WideMask`] that is true.
+const TRUE_BITS: u64 = u64::MAX;
+
+/// `truth` as a lane of a [`WideMask`].
+#[inline(always)]
+fn lane_bits(truth: bool) -> u64 {
+    if truth {
+        TRUE_BITS
+    } else {
+        0
+    }
+}
 
 /// `impl $trait for $ty<N>`: the operation lane by lane.
 macro_rules! lanewise {
@@ -218,6 +233,29 @@ macro_rules! lanewise {
         }
     };
 }
+
+/// `$out` with its lanes k, k + 1 set to `$f` for each even k < N, where each `$x` holds lanes
+/// k, k + 1 of its array `$a` in an SSE2 register (arrays of N 64-bit lanes, N even).
+#[cfg(target_arch = "x86_64")]
+macro_rules! by_pairs {
+    ($out:expr; $($x:ident = $a:expr),+ => $f:expr) => {{
+        #[allow(unused_imports)]
+        use core::arch::x86_64::*;
+        let mut out = $out;
+        let mut k = 0;
+        while k < N {
+            // SAFETY: k + 1 < N (N even): the loads and the store are in bounds; SSE2 is part
+            // of x86-64, and every lane is 64 bits.
+            unsafe {
+                $(let $x = _mm_loadu_pd($a.as_ptr().add(k).cast::<f64>());)+
+                _mm_storeu_pd(out.as_mut_ptr().add(k).cast::<f64>(), $f);
+            }
+            k += 2;
+        }
+        out
+    }};
+}
+
 /// `impl $trait for Wide<N>`: the operation lane by lane, two lanes at a time in SSE2
 /// registers where N is even on x86-64 (its baseline: every such processor has them). Each lane
 /// of `$sse` is the scalar operation, the same bits. LLVM unrolls the lane loop of [`lanewise`]
@@ -230,23 +268,11 @@ macro_rules! pairwise {
             type Output = Self;
             #[inline(always)]
             fn $method(self, other: Self) -> Self {
-                let mut out = self.0;
                 #[cfg(target_arch = "x86_64")]
                 if N % 2 == 0 {
-                    use core::arch::x86_64::*;
-                    let mut k = 0;
-                    while k < N {
-                        // SAFETY: k + 1 < N: both loads and the store are in bounds; SSE2 is
-                        // part of x86-64.
-                        unsafe {
-                            let x = _mm_loadu_pd(self.0.as_ptr().add(k));
-                            let y = _mm_loadu_pd(other.0.as_ptr().add(k));
-                            _mm_storeu_pd(out.as_mut_ptr().add(k), $sse(x, y));
-                        }
-                        k += 2;
-                    }
-                    return Wide(out);
+                    return Wide(by_pairs!(self.0; x = self.0, y = other.0 => $sse(x, y)));
                 }
+                let mut out = self.0;
                 for i in 0..N {
                     out[i] = self.0[i] $op other.0[i];
                 }
@@ -285,6 +311,10 @@ impl<const N: usize> Neg for Wide<N> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if N % 2 == 0 {
+            return Wide(by_pairs!(self.0; x = self.0 => _mm_xor_pd(x, _mm_set1_pd(-0.0))));
+        }
         Wide(self.0.map(|v| -v))
     }
 }
@@ -297,13 +327,19 @@ impl<const N: usize> Not for WideMask<N> {
     }
 }
 
+/// A comparison lane by lane: SSE2's `$sse` two lanes at a time where N is even on x86-64
+/// (false where either is NaN, as `$op`), `$op` one lane at a time otherwise.
 macro_rules! compare {
-    ($method:ident, $op:tt) => {
+    ($method:ident, $op:tt, $sse:ident) => {
         #[inline(always)]
         fn $method(self, other: Self) -> WideMask<N> {
-            let mut out = [false; N];
+            #[cfg(target_arch = "x86_64")]
+            if N % 2 == 0 {
+                return WideMask(by_pairs!([0u64; N]; x = self.0, y = other.0 => $sse(x, y)));
+            }
+            let mut out = [0; N];
             for i in 0..N {
-                out[i] = self.0[i] $op other.0[i];
+                out[i] = lane_bits(self.0[i] $op other.0[i]);
             }
             WideMask(out)
         }
@@ -328,6 +364,10 @@ impl<const N: usize> Lane for Wide<N> {
     }
     #[inline(always)]
     fn abs(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if N % 2 == 0 {
+            return Wide(by_pairs!(self.0; x = self.0 => _mm_andnot_pd(_mm_set1_pd(-0.0), x)));
+        }
         Wide(self.0.map(Lane::abs))
     }
     #[inline(always)]
@@ -336,42 +376,51 @@ impl<const N: usize> Lane for Wide<N> {
     }
     #[inline(always)]
     fn copysign(self, sign: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if N % 2 == 0 {
+            // The sign bit of `sign`, the others of `self`.
+            return Wide(by_pairs!(self.0; x = self.0, y = sign.0 => _mm_or_pd(_mm_andnot_pd(_mm_set1_pd(-0.0), x), _mm_and_pd(_mm_set1_pd(-0.0), y))));
+        }
         let mut out = self.0;
         for i in 0..N {
             out[i] = Lane::copysign(self.0[i], sign.0[i]);
         }
         Wide(out)
     }
-    compare!(lt, <);
-    compare!(le, <=);
-    compare!(gt, >);
-    compare!(ge, >=);
-    compare!(eq, ==);
+    compare!(lt, <, _mm_cmplt_pd);
+    compare!(le, <=, _mm_cmple_pd);
+    compare!(gt, >, _mm_cmpgt_pd);
+    compare!(ge, >=, _mm_cmpge_pd);
+    compare!(eq, ==, _mm_cmpeq_pd);
+    /// (mask & a) | (!mask & b), bit by bit: a lane's bits whole from `a` or `b`.
     #[inline(always)]
     fn select(mask: WideMask<N>, a: Self, b: Self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if N % 2 == 0 {
+            return Wide(by_pairs!(b.0; m = mask.0, x = a.0, y = b.0 => _mm_or_pd(_mm_and_pd(m, x), _mm_andnot_pd(m, y))));
+        }
         let mut out = b.0;
         for i in 0..N {
-            if mask.0[i] {
-                out[i] = a.0[i];
-            }
+            let m = mask.0[i];
+            out[i] = f64::from_bits((a.0[i].to_bits() & m) | (b.0[i].to_bits() & !m));
         }
         Wide(out)
     }
     #[inline(always)]
     fn any(mask: WideMask<N>) -> bool {
-        mask.0.iter().fold(false, |acc, &m| acc | m)
+        mask.0.iter().fold(0, |acc, &m| acc | m) != 0
     }
     #[inline(always)]
     fn all(mask: WideMask<N>) -> bool {
-        mask.0.iter().fold(true, |acc, &m| acc & m)
+        mask.0.iter().fold(TRUE_BITS, |acc, &m| acc & m) != 0
     }
     #[inline(always)]
     fn mask_splat(value: bool) -> WideMask<N> {
-        WideMask([value; N])
+        WideMask([lane_bits(value); N])
     }
     #[inline(always)]
     fn mask_lane(mask: WideMask<N>, i: usize) -> bool {
-        mask.0[i]
+        mask.0[i] != 0
     }
 }
 

@@ -408,7 +408,9 @@ mod tests {
 
     #[test]
     fn every_lane_of_the_vector_types_is_the_scalar_operation() {
+        // Even widths go two lanes at a time in SSE2 registers, odd ones one at a time.
         lanes_are_scalar::<crate::lane::Wide<4>>();
+        lanes_are_scalar::<crate::lane::Wide<3>>();
         lanes_are_scalar::<Pair<crate::lane::Wide<4>>>();
         if std::is_x86_feature_detected!("avx2") {
             lanes_are_scalar::<F64x4>();
